@@ -1,0 +1,38 @@
+//! Scaffolding every binary of the stack uses: CLI flags, TOML configuration, non-blocking logs,
+//! clean shutdown, realtime set-up, loop timing and liveness watchdogs.
+//!
+//! A process's `main` is a thin loop: parse [`CommonArgs`] plus its own flags, load its config,
+//! call [`init`], open its ports on a [`crate::Bus`], then loop until [`shutdown_requested`].
+
+mod cli;
+mod config;
+mod logging;
+mod realtime;
+mod shutdown;
+mod timing;
+mod watchdog;
+
+pub use cli::CommonArgs;
+pub use config::{load_config, ConfigError};
+pub use logging::{init_logging, LogGuard, RateLimiter};
+pub use realtime::{apply_realtime, RealtimeSettings};
+pub use shutdown::{install_shutdown_handler, request_shutdown, shutdown_requested};
+pub use timing::{JitterWindow, PeriodicTimer};
+pub use watchdog::Watchdog;
+
+/// What [`init`] set up; keep it alive for the life of the process (it flushes the log on drop).
+pub struct ProcessContext {
+    /// Keeps the non-blocking log writer alive.
+    pub log_guard: LogGuard,
+    /// The stack prefix to open the [`crate::Bus`] with.
+    pub prefix: String,
+}
+
+/// Common start-up: logging, shutdown handler, realtime settings (each refusal a warning).
+/// Returns `None` if `--print-config` was given (the caller prints its config and exits).
+pub fn init(name: &str, args: &CommonArgs) -> ProcessContext {
+    let log_guard = init_logging(name, &args.log_level);
+    install_shutdown_handler();
+    apply_realtime(&args.realtime());
+    ProcessContext { log_guard, prefix: args.prefix() }
+}

@@ -1,0 +1,134 @@
+//! Loop timing: an absolute-deadline periodic timer and a jitter window for `LoopStats`.
+
+use crate::header::monotonic_ns;
+use crate::topics::LoopStats;
+
+/// Sleeps to absolute deadlines (`clock_nanosleep(TIMER_ABSTIME)`), so the period does not drift
+/// with the loop's own run time, and measures how late each wake-up is.
+#[derive(Debug)]
+pub struct PeriodicTimer {
+    period_ns: u64,
+    next_ns: u64,
+}
+
+impl PeriodicTimer {
+    /// A timer with the given period; the first deadline is one period from now.
+    pub fn new(period_ns: u64) -> Self {
+        Self { period_ns, next_ns: monotonic_ns() + period_ns }
+    }
+
+    /// Period, ns.
+    pub fn period_ns(&self) -> u64 {
+        self.period_ns
+    }
+
+    /// Sleep until the next deadline; returns the wake-up lateness in ns. If a deadline was
+    /// missed by more than a period, the schedule restarts from now (no burst of catch-up ticks)
+    /// and the return value says how late it was.
+    pub fn wait(&mut self) -> u64 {
+        let deadline = self.next_ns;
+        let ts = libc::timespec { tv_sec: (deadline / 1_000_000_000) as libc::time_t, tv_nsec: (deadline % 1_000_000_000) as libc::c_long };
+        // SAFETY: absolute sleep on CLOCK_MONOTONIC with a valid timespec; EINTR just returns early.
+        unsafe { libc::clock_nanosleep(libc::CLOCK_MONOTONIC, libc::TIMER_ABSTIME, &ts, std::ptr::null_mut()) };
+        let now = monotonic_ns();
+        let late = now.saturating_sub(deadline);
+        self.next_ns = if late > self.period_ns { now + self.period_ns } else { deadline + self.period_ns };
+        late
+    }
+}
+
+/// Collects per-iteration jitter samples (µs) over a window and summarises them into `LoopStats`.
+/// The buffer is allocated once; `record` never allocates.
+#[derive(Debug)]
+pub struct JitterWindow {
+    samples_us: Vec<f64>,
+    scratch: Vec<f64>,
+    capacity: usize,
+    deadline_us: f64,
+    misses: u64,
+    iterations: u64,
+}
+
+impl JitterWindow {
+    /// A window of up to `capacity` samples; a sample above `deadline_us` counts as a miss.
+    pub fn new(capacity: usize, deadline_us: f64) -> Self {
+        Self { samples_us: Vec::with_capacity(capacity), scratch: Vec::with_capacity(capacity), capacity, deadline_us, misses: 0, iterations: 0 }
+    }
+
+    /// Record one iteration's jitter (or wake-to-done time), µs.
+    pub fn record(&mut self, jitter_us: f64) {
+        self.iterations += 1;
+        if jitter_us > self.deadline_us {
+            self.misses += 1;
+        }
+        if self.samples_us.len() < self.capacity {
+            self.samples_us.push(jitter_us);
+        } else {
+            // Keep a uniform subsample once full: overwrite round-robin.
+            let i = (self.iterations as usize) % self.capacity;
+            self.samples_us[i] = jitter_us;
+        }
+    }
+
+    /// Iterations recorded in this window.
+    pub fn iterations(&self) -> u64 {
+        self.iterations
+    }
+
+    /// (p50, p99, max) of the window, µs.
+    pub fn percentiles(&mut self) -> (f64, f64, f64) {
+        if self.samples_us.is_empty() {
+            return (0.0, 0.0, 0.0);
+        }
+        self.scratch.clear();
+        self.scratch.extend_from_slice(&self.samples_us);
+        self.scratch.sort_by(|a, b| a.total_cmp(b));
+        let at = |p: f64| self.scratch[((self.scratch.len() - 1) as f64 * p).round() as usize];
+        (at(0.5), at(0.99), *self.scratch.last().unwrap_or(&0.0))
+    }
+
+    /// Write this window's summary into `stats` and start a new window.
+    pub fn flush_into(&mut self, stats: &mut LoopStats) {
+        let (p50, p99, max) = self.percentiles();
+        stats.iterations = self.iterations;
+        stats.jitter_p50_us = p50;
+        stats.jitter_p99_us = p99;
+        stats.jitter_max_us = max;
+        stats.deadline_misses = self.misses;
+        self.samples_us.clear();
+        self.misses = 0;
+        self.iterations = 0;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn jitter_window_reports_percentiles_and_misses() {
+        let mut w = JitterWindow::new(1000, 100.0);
+        for i in 0..100 {
+            w.record(i as f64);
+        }
+        w.record(500.0);
+        let mut s = LoopStats::default();
+        w.flush_into(&mut s);
+        assert_eq!(s.iterations, 101);
+        assert_eq!(s.deadline_misses, 1);
+        assert_eq!(s.jitter_max_us, 500.0);
+        assert!((s.jitter_p50_us - 50.0).abs() <= 1.0);
+        assert_eq!(w.iterations(), 0);
+    }
+
+    #[test]
+    fn periodic_timer_keeps_an_absolute_schedule() {
+        let mut t = PeriodicTimer::new(1_000_000);
+        let start = monotonic_ns();
+        for _ in 0..5 {
+            t.wait();
+        }
+        // Five 1 ms periods take at least 5 ms (never less: the deadlines are absolute).
+        assert!(monotonic_ns() - start >= 5_000_000);
+    }
+}

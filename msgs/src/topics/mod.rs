@@ -1,0 +1,79 @@
+//! The topic types. Each is `#[repr(C)]`, fixed-size, heap-free, `ZeroCopySend` with a pinned type
+//! name, and valid as an all-zero bit pattern (so a shared-memory slot can be zeroed and filled in
+//! place). Each lives on its own service, named by [`Topic::SERVICE`].
+
+mod estimated_state;
+mod loop_stats;
+mod low_cmd;
+mod low_state;
+mod operator_command;
+mod scenario_event;
+mod trajectory;
+
+pub use estimated_state::*;
+pub use loop_stats::*;
+pub use low_cmd::*;
+pub use low_state::*;
+pub use operator_command::*;
+pub use scenario_event::*;
+pub use trajectory::*;
+
+use crate::header::Header;
+use crate::validate::Validate;
+use iceoryx2::prelude::ZeroCopySend;
+
+/// A payload type with its service and the QoS every process uses for it.
+///
+/// Every process opens a topic through [`crate::service::Bus`], which reads these constants, so
+/// the QoS is identical everywhere (iceoryx2 refuses to open a service with incompatible QoS).
+pub trait Topic: ZeroCopySend + core::fmt::Debug + Copy + Validate + 'static {
+    /// Service name under the stack's prefix.
+    const SERVICE: &'static str;
+    /// Maximum simultaneous publishers. `LowState` has 1, so a simulated and a real bridge can
+    /// never drive the same prefix.
+    const MAX_PUBLISHERS: usize;
+    /// Largest buffer a subscriber may ask for.
+    const SUBSCRIBER_MAX_BUFFER: usize;
+    /// Samples a late subscriber receives on connecting (the latest one).
+    const HISTORY: usize = 1;
+    /// The common header.
+    fn header(&self) -> &Header;
+    /// The common header, mutable.
+    fn header_mut(&mut self) -> &mut Header;
+}
+
+macro_rules! topic {
+    ($ty:ty, $service:literal, $max_pub:expr, $max_buf:expr) => {
+        impl Topic for $ty {
+            const SERVICE: &'static str = $service;
+            const MAX_PUBLISHERS: usize = $max_pub;
+            const SUBSCRIBER_MAX_BUFFER: usize = $max_buf;
+            fn header(&self) -> &Header {
+                &self.header
+            }
+            fn header_mut(&mut self) -> &mut Header {
+                &mut self.header
+            }
+        }
+    };
+}
+
+topic!(LowState, "hilqr/low_state", 1, 64);
+topic!(LowCmd, "hilqr/low_cmd", 2, 64);
+topic!(EstimatedState, "hilqr/estimated_state", 2, 64);
+topic!(Trajectory, "hilqr/trajectory", 2, 8);
+topic!(LoopStats, "hilqr/loop_stats", 16, 64);
+topic!(ScenarioEvent, "hilqr/scenario_event", 2, 64);
+topic!(OperatorCommand, "hilqr/operator_command", 4, 16);
+
+impl Topic for GroundTruth {
+    const SERVICE: &'static str = "hilqr/ground_truth";
+    const MAX_PUBLISHERS: usize = 1;
+    const SUBSCRIBER_MAX_BUFFER: usize = 64;
+    fn header(&self) -> &Header {
+        &self.state.header
+    }
+    fn header_mut(&mut self) -> &mut Header {
+        &mut self.state.header
+    }
+}
