@@ -352,6 +352,23 @@ impl<T: Topic> TopicSubscriber<T> {
         }
     }
 
+    /// Next sample in arrival order **without** validation (sequence accounting still runs). For
+    /// recorders and transport measurements only; controllers use [`Self::receive`].
+    pub fn receive_unvalidated(&mut self) -> Result<Option<Received<T>>, BusError> {
+        let sample = self
+            .subscriber
+            .receive()
+            .map_err(|e| BusError::Io { op: "receive", service: T::SERVICE, reason: format!("{e:?}") })?;
+        if let Some(s) = &sample {
+            let h = *s.payload().header();
+            let (lost, new_publisher) = self.tracker.observe(h.publisher_id, h.seq);
+            self.stats.lost += lost;
+            self.stats.publishers_seen += new_publisher as u64;
+            self.stats.received += 1;
+        }
+        Ok(sample)
+    }
+
     /// Next valid sample in arrival order (invalid ones counted and skipped).
     pub fn receive(&mut self) -> Result<Option<Received<T>>, BusError> {
         self.receive_with(|_| {})

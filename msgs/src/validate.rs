@@ -74,26 +74,32 @@ pub(crate) fn check_header(h: &Header) -> Result<(), ValidationError> {
 }
 
 /// Fails with [`ValidationError::NotFinite`] naming `field[i]` for the first non-finite entry.
-pub(crate) fn check_finite(field: &str, values: &[f64]) -> Result<(), ValidationError> {
-    match values.iter().position(|v| !v.is_finite()) {
-        None => Ok(()),
-        Some(_) if values.len() == 1 => Err(ValidationError::NotFinite { field: field.to_string() }),
-        Some(i) => Err(ValidationError::NotFinite { field: format!("{field}[{i}]") }),
+// Field names are built lazily (closures): validation runs on every received sample, and a
+// Trajectory has hundreds of fields, so formatting names eagerly would allocate on the hot path.
+
+/// Fails with [`ValidationError::NotFinite`] naming `field[i]` for the first non-finite entry.
+pub(crate) fn check_finite(field: impl FnOnce() -> String, values: &[f64]) -> Result<(), ValidationError> {
+    // Sum of products is finite iff every entry is (NaN/inf propagate); one pass, no branches.
+    if values.iter().fold(0.0, |acc, v| acc + v * 0.0).is_finite() {
+        return Ok(());
     }
+    let i = values.iter().position(|v| !v.is_finite()).unwrap_or(0);
+    let field = field();
+    Err(ValidationError::NotFinite { field: if values.len() == 1 { field } else { format!("{field}[{i}]") } })
 }
 
-pub(crate) fn check_quaternion(field: &str, q: &[f64; 4]) -> Result<(), ValidationError> {
-    check_finite(field, q)?;
+pub(crate) fn check_quaternion(field: impl Fn() -> String, q: &[f64; 4]) -> Result<(), ValidationError> {
+    check_finite(&field, q)?;
     let norm = q.iter().map(|c| c * c).sum::<f64>().sqrt();
     if (norm - 1.0).abs() > QUATERNION_NORM_TOLERANCE {
-        return Err(ValidationError::QuaternionNorm { field: field.to_string(), norm });
+        return Err(ValidationError::QuaternionNorm { field: field(), norm });
     }
     Ok(())
 }
 
-pub(crate) fn check_range(field: &str, value: u64, max: u64) -> Result<(), ValidationError> {
+pub(crate) fn check_range(field: impl FnOnce() -> String, value: u64, max: u64) -> Result<(), ValidationError> {
     if value > max {
-        return Err(ValidationError::OutOfRange { field: field.to_string(), value, max });
+        return Err(ValidationError::OutOfRange { field: field(), value, max });
     }
     Ok(())
 }

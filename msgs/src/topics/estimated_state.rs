@@ -121,16 +121,16 @@ impl EstimatedState {
 impl Validate for EstimatedState {
     fn validate(&self) -> Result<(), ValidationError> {
         check_header(&self.header)?;
-        check_finite("base_position", &self.base_position)?;
-        check_quaternion("base_orientation_xyzw", &self.base_orientation_xyzw)?;
-        check_finite("base_linear_velocity_world", &self.base_linear_velocity_world)?;
-        check_finite("base_angular_velocity_body", &self.base_angular_velocity_body)?;
-        check_finite("joint_q", &self.joint_q)?;
-        check_finite("joint_dq", &self.joint_dq)?;
+        check_finite(|| "base_position".into(), &self.base_position)?;
+        check_quaternion(|| "base_orientation_xyzw".into(), &self.base_orientation_xyzw)?;
+        check_finite(|| "base_linear_velocity_world".into(), &self.base_linear_velocity_world)?;
+        check_finite(|| "base_angular_velocity_body".into(), &self.base_angular_velocity_body)?;
+        check_finite(|| "joint_q".into(), &self.joint_q)?;
+        check_finite(|| "joint_dq".into(), &self.joint_dq)?;
         for (i, f) in self.foot_position_world.iter().enumerate() {
-            check_finite(&format!("foot_position_world[{i}]"), f)?;
+            check_finite(|| format!("foot_position_world[{i}]"), f)?;
         }
-        check_finite("contact_probability", &self.contact_probability)?;
+        check_finite(|| "contact_probability".into(), &self.contact_probability)?;
         if let Some(i) = self.contact_probability.iter().position(|p| !(0.0..=1.0).contains(p)) {
             return Err(ValidationError::OutOfRange {
                 field: format!("contact_probability[{i}]"),
@@ -138,8 +138,8 @@ impl Validate for EstimatedState {
                 max: 1,
             });
         }
-        check_finite("covariance_diagonal", &self.covariance_diagonal)?;
-        check_range("contact_mask", self.contact_mask as u64, 0b1111)?;
+        check_finite(|| "covariance_diagonal".into(), &self.covariance_diagonal)?;
+        check_range(|| "contact_mask".into(), self.contact_mask as u64, 0b1111)?;
         if self.health_flags & !HEALTH_ALL != 0 {
             return Err(ValidationError::UnknownCode { field: "health_flags".into(), code: self.health_flags });
         }

@@ -57,10 +57,10 @@ impl LoopStats {
 impl Validate for LoopStats {
     fn validate(&self) -> Result<(), ValidationError> {
         check_header(&self.header)?;
-        check_finite("period_us", &[self.period_us])?;
-        check_finite("jitter_p50_us", &[self.jitter_p50_us])?;
-        check_finite("jitter_p99_us", &[self.jitter_p99_us])?;
-        check_finite("jitter_max_us", &[self.jitter_max_us])?;
+        check_finite(|| "period_us".into(), &[self.period_us])?;
+        check_finite(|| "jitter_p50_us".into(), &[self.jitter_p50_us])?;
+        check_finite(|| "jitter_p99_us".into(), &[self.jitter_p99_us])?;
+        check_finite(|| "jitter_max_us".into(), &[self.jitter_max_us])?;
         Ok(())
     }
 }

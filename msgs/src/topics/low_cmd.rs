@@ -62,7 +62,7 @@ impl Validate for LowCmd {
         check_header(&self.header)?;
         for (i, m) in self.motors.iter().enumerate() {
             for (name, v) in [("q", m.q), ("dq", m.dq), ("tau", m.tau), ("kp", m.kp), ("kd", m.kd)] {
-                check_finite(&format!("motors[{i}].{name}"), &[v])?;
+                check_finite(|| format!("motors[{i}].{name}"), &[v])?;
             }
             if m.kp < 0.0 || m.kd < 0.0 {
                 let name = if m.kp < 0.0 { "kp" } else { "kd" };

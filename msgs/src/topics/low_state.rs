@@ -108,15 +108,15 @@ impl Validate for LowState {
     fn validate(&self) -> Result<(), ValidationError> {
         check_header(&self.header)?;
         for (i, m) in self.motors.iter().enumerate() {
-            check_finite(&format!("motors[{i}].q"), &[m.q])?;
-            check_finite(&format!("motors[{i}].dq"), &[m.dq])?;
-            check_finite(&format!("motors[{i}].ddq"), &[m.ddq])?;
-            check_finite(&format!("motors[{i}].tau_est"), &[m.tau_est])?;
+            check_finite(|| format!("motors[{i}].q"), &[m.q])?;
+            check_finite(|| format!("motors[{i}].dq"), &[m.dq])?;
+            check_finite(|| format!("motors[{i}].ddq"), &[m.ddq])?;
+            check_finite(|| format!("motors[{i}].tau_est"), &[m.tau_est])?;
         }
-        check_quaternion("imu.quaternion_xyzw", &self.imu.quaternion_xyzw)?;
-        check_finite("imu.gyroscope", &self.imu.gyroscope)?;
-        check_finite("imu.accelerometer", &self.imu.accelerometer)?;
-        check_finite("foot_force", &self.foot_force)?;
+        check_quaternion(|| "imu.quaternion_xyzw".into(), &self.imu.quaternion_xyzw)?;
+        check_finite(|| "imu.gyroscope".into(), &self.imu.gyroscope)?;
+        check_finite(|| "imu.accelerometer".into(), &self.imu.accelerometer)?;
+        check_finite(|| "foot_force".into(), &self.foot_force)?;
         if StateSource::from_code(self.source).is_none() {
             return Err(ValidationError::UnknownCode { field: "source".into(), code: self.source as u32 });
         }

@@ -63,9 +63,9 @@ impl ScenarioEvent {
 impl Validate for ScenarioEvent {
     fn validate(&self) -> Result<(), ValidationError> {
         check_header(&self.header)?;
-        check_finite("vector", &self.vector)?;
-        check_finite("duration_s", &[self.duration_s])?;
-        check_finite("value", &[self.value])?;
+        check_finite(|| "vector".into(), &self.vector)?;
+        check_finite(|| "duration_s".into(), &[self.duration_s])?;
+        check_finite(|| "value".into(), &[self.value])?;
         if self.kind().is_none() {
             return Err(ValidationError::UnknownCode { field: "kind".into(), code: self.kind as u32 });
         }

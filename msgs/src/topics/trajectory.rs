@@ -188,40 +188,40 @@ impl Trajectory {
 impl Validate for Trajectory {
     fn validate(&self) -> Result<(), ValidationError> {
         check_header(&self.header)?;
-        check_range("knot_count", self.knot_count as u64, MAX_KNOTS as u64)?;
+        check_range(|| "knot_count".into(), self.knot_count as u64, MAX_KNOTS as u64)?;
         if self.knot_count == 0 {
             return Err(ValidationError::OutOfRange { field: "knot_count".into(), value: 0, max: MAX_KNOTS as u64 });
         }
-        check_range("transition_count", self.transition_count as u64, MAX_TRANSITIONS as u64)?;
-        check_finite("knot_dt", &[self.knot_dt])?;
+        check_range(|| "transition_count".into(), self.transition_count as u64, MAX_TRANSITIONS as u64)?;
+        check_finite(|| "knot_dt".into(), &[self.knot_dt])?;
         if self.knot_dt <= 0.0 {
             return Err(ValidationError::Negative { field: "knot_dt".into() });
         }
-        check_finite("cost", &[self.cost])?;
+        check_finite(|| "cost".into(), &[self.cost])?;
         for (i, kn) in self.knots().iter().enumerate() {
-            check_finite(&format!("knots[{i}].q"), &kn.q)?;
+            check_finite(|| format!("knots[{i}].q"), &kn.q)?;
             let quat: [f64; 4] = kn.q[3..7].try_into().expect("4 entries");
-            check_quaternion(&format!("knots[{i}].q[3..7]"), &quat)?;
-            check_finite(&format!("knots[{i}].v"), &kn.v)?;
-            check_finite(&format!("knots[{i}].u"), &kn.u)?;
-            check_finite(&format!("knots[{i}].k"), &kn.k)?;
+            check_quaternion(|| format!("knots[{i}].q[3..7]"), &quat)?;
+            check_finite(|| format!("knots[{i}].v"), &kn.v)?;
+            check_finite(|| format!("knots[{i}].u"), &kn.u)?;
+            check_finite(|| format!("knots[{i}].k"), &kn.k)?;
             for (f, grf) in kn.grf.iter().enumerate() {
-                check_finite(&format!("knots[{i}].grf[{f}]"), grf)?;
+                check_finite(|| format!("knots[{i}].grf[{f}]"), grf)?;
             }
-            check_range(&format!("knots[{i}].contact_mask"), kn.contact_mask as u64, 0b1111)?;
+            check_range(|| format!("knots[{i}].contact_mask"), kn.contact_mask as u64, 0b1111)?;
         }
         for (i, tr) in self.transitions().iter().enumerate() {
-            check_range(&format!("transitions[{i}].knot_index"), tr.knot_index as u64, self.knot_count as u64 - 1)?;
-            check_range(&format!("transitions[{i}].foot_mask"), tr.foot_mask as u64, 0b1111)?;
+            check_range(|| format!("transitions[{i}].knot_index"), tr.knot_index as u64, self.knot_count as u64 - 1)?;
+            check_range(|| format!("transitions[{i}].foot_mask"), tr.foot_mask as u64, 0b1111)?;
             if TransitionKind::from_code(tr.kind).is_none() {
                 return Err(ValidationError::UnknownCode { field: format!("transitions[{i}].kind"), code: tr.kind as u32 });
             }
-            check_finite(&format!("transitions[{i}].time_s"), &[tr.time_s])?;
-            check_finite(&format!("transitions[{i}].x_minus"), &tr.x_minus)?;
-            check_finite(&format!("transitions[{i}].x_plus"), &tr.x_plus)?;
+            check_finite(|| format!("transitions[{i}].time_s"), &[tr.time_s])?;
+            check_finite(|| format!("transitions[{i}].x_minus"), &tr.x_minus)?;
+            check_finite(|| format!("transitions[{i}].x_plus"), &tr.x_plus)?;
             for e in 0..EXTENSION_KNOTS {
-                check_finite(&format!("transitions[{i}].forward_extension[{e}]"), &tr.forward_extension[e])?;
-                check_finite(&format!("transitions[{i}].backward_extension[{e}]"), &tr.backward_extension[e])?;
+                check_finite(|| format!("transitions[{i}].forward_extension[{e}]"), &tr.forward_extension[e])?;
+                check_finite(|| format!("transitions[{i}].backward_extension[{e}]"), &tr.backward_extension[e])?;
             }
         }
         Ok(())
