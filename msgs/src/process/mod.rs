@@ -29,9 +29,11 @@ pub struct ProcessContext {
 }
 
 /// Common start-up: logging, shutdown handler, realtime settings (each refusal a warning).
-/// Returns `None` if `--print-config` was given (the caller prints its config and exits).
 pub fn init(name: &str, args: &CommonArgs) -> ProcessContext {
     let log_guard = init_logging(name, &args.log_level);
+    // iceoryx2's own log: errors only unless IOX2_LOG_LEVEL says otherwise (its default level
+    // warns on every start that no config file exists, which is the normal case here).
+    iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Error);
     install_shutdown_handler();
     apply_realtime(&args.realtime());
     ProcessContext { log_guard, prefix: args.prefix() }

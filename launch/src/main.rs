@@ -1,0 +1,113 @@
+//! `launch [STACK.toml]`: run a stack; with no file, the embedded default stack (the main job).
+
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+use clap::Parser;
+use launch::supervisor::LineSink;
+use launch::{binaries, Outcome, StackSpec, Supervisor, DEFAULT_STACK};
+use msgs::process::{install_shutdown_handler, shutdown_requested};
+use msgs::{Bus, ScenarioEvent, ScenarioEventKind};
+
+#[derive(Parser, Debug)]
+#[command(about = "Start, supervise and summarise a stack of hilqr processes")]
+struct Args {
+    /// Stack file (TOML); the embedded default stack when absent.
+    stack: Option<PathBuf>,
+    /// Prefix for the stack's services (default: the stack's, else unique to this run).
+    #[arg(long)]
+    prefix: Option<String>,
+    /// Do not run `cargo build` for the stack's packages first.
+    #[arg(long)]
+    no_build: bool,
+    /// Print the default stack file and exit.
+    #[arg(long)]
+    print_default_stack: bool,
+    /// Print one JSON summary object on the last line.
+    #[arg(long)]
+    json: bool,
+}
+
+fn main() {
+    let args = Args::parse();
+    if args.print_default_stack {
+        print!("{DEFAULT_STACK}");
+        return;
+    }
+    let text = match &args.stack {
+        Some(p) => std::fs::read_to_string(p).unwrap_or_else(|e| fail(&format!("cannot read {}: {e}", p.display()))),
+        None => DEFAULT_STACK.to_string(),
+    };
+    let stack = StackSpec::parse(&text).unwrap_or_else(|e| fail(&format!("invalid stack file: {e}")));
+    let prefix = args.prefix.clone().or(stack.prefix.clone()).unwrap_or_else(|| format!("hq_{}_{}", stack.name, std::process::id()));
+
+    if !args.no_build {
+        let mut pkgs: Vec<&str> = stack.processes.iter().map(|p| p.package.as_str()).collect();
+        pkgs.sort_unstable();
+        pkgs.dedup();
+        binaries::build(&pkgs).unwrap_or_else(|e| fail(&e));
+    }
+    let paths: Vec<PathBuf> = stack.processes.iter().map(|p| binaries::locate(&p.bin).unwrap_or_else(|e| fail(&e))).collect();
+
+    install_shutdown_handler();
+    // The launcher listens for the scenario's end on the stack's prefix.
+    let bus = Bus::new(&prefix, "launch").unwrap_or_else(|e| fail(&e.to_string()));
+    let mut events = bus.subscriber::<ScenarioEvent>(16).unwrap_or_else(|e| fail(&e.to_string()));
+
+    eprintln!("[launch] stack `{}` on prefix `{prefix}`: {} processes", stack.name, stack.processes.len());
+    let start = Instant::now();
+    let mut sup = Supervisor::new(&stack, paths, &prefix);
+    let mut sink = LineSink::default();
+    let mut scenario_value = None;
+    let outcome = loop {
+        while let Ok(l) = sup.lines.try_recv() {
+            sink.handle(l);
+        }
+        if shutdown_requested() {
+            break Outcome::Interrupted;
+        }
+        if let Some(o) = sup.poll() {
+            break o;
+        }
+        if let Ok(Some(e)) = events.receive() {
+            if stack.scenario.end_on_event && e.kind() == Some(ScenarioEventKind::End) {
+                scenario_value = Some(e.value);
+                break Outcome::ScenarioEnd;
+            }
+        }
+        if stack.scenario.timeout_s > 0.0 && start.elapsed().as_secs_f64() > stack.scenario.timeout_s {
+            break Outcome::Timeout;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    };
+    eprintln!("[launch] stopping ({})", outcome.as_str());
+    sup.stop(Duration::from_secs(3));
+    while let Ok(l) = sup.lines.try_recv() {
+        sink.handle(l);
+    }
+    let reports = sup.reports();
+    let ok = matches!(outcome, Outcome::ScenarioEnd | Outcome::AllExited) && reports.iter().all(|r| !r.failed);
+
+    println!("stack `{}`: {} after {:.1} s", stack.name, outcome.as_str(), start.elapsed().as_secs_f64());
+    for r in &reports {
+        println!("  {:<16} restarts {}  exit {:?}{}", r.name, r.restarts, r.exit_code, if r.failed { "  FAILED" } else { "" });
+    }
+    if args.json {
+        let procs: Vec<_> = reports
+            .iter()
+            .map(|r| serde_json::json!({"name": r.name, "restarts": r.restarts, "exit_code": r.exit_code, "failed": r.failed}))
+            .collect();
+        let summary = serde_json::json!({
+            "stack": stack.name, "prefix": prefix, "outcome": outcome.as_str(), "ok": ok,
+            "duration_s": start.elapsed().as_secs_f64(), "scenario_value": scenario_value,
+            "processes": procs, "summaries": sink.summaries,
+        });
+        println!("{summary}");
+    }
+    std::process::exit(if ok { 0 } else { 1 });
+}
+
+fn fail(msg: &str) -> ! {
+    eprintln!("launch: {msg}");
+    std::process::exit(2);
+}

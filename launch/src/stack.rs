@@ -1,0 +1,129 @@
+//! The stack file: which processes to start, how, and when the scenario ends.
+
+use serde::{Deserialize, Serialize};
+
+/// What to do when a process exits on its own.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum RestartPolicy {
+    /// Leave it stopped; a non-zero exit fails the stack.
+    #[default]
+    Never,
+    /// Restart after a non-zero exit or a signal, up to `max_restarts` times.
+    OnFailure,
+    /// Restart after any exit, up to `max_restarts` times.
+    Always,
+}
+
+/// One process of the stack.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProcessSpec {
+    /// Tag shown in front of its log lines and in the summary.
+    pub name: String,
+    /// Cargo package that builds the binary (used to build it when missing or stale).
+    pub package: String,
+    /// Binary name.
+    pub bin: String,
+    /// Arguments (the launcher appends `--prefix <stack prefix>`).
+    #[serde(default)]
+    pub args: Vec<String>,
+    /// Restart policy.
+    #[serde(default)]
+    pub restart: RestartPolicy,
+    /// Largest number of restarts before the process counts as failed.
+    #[serde(default = "default_max_restarts")]
+    pub max_restarts: u32,
+    /// Delay before the first start, s.
+    #[serde(default)]
+    pub start_delay_s: f64,
+    /// Whether the launcher appends `--prefix` (off for programs that do not speak the topics).
+    #[serde(default = "yes")]
+    pub pass_prefix: bool,
+}
+
+fn default_max_restarts() -> u32 {
+    3
+}
+
+fn yes() -> bool {
+    true
+}
+
+/// When the scenario is over.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioSpec {
+    /// End when a `ScenarioEvent` of kind `End` arrives.
+    #[serde(default = "yes")]
+    pub end_on_event: bool,
+    /// End with outcome "timeout" after this many seconds (0: never).
+    #[serde(default)]
+    pub timeout_s: f64,
+}
+
+impl Default for ScenarioSpec {
+    fn default() -> Self {
+        Self { end_on_event: true, timeout_s: 0.0 }
+    }
+}
+
+/// A stack file.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StackSpec {
+    /// Stack name (summary and logs).
+    pub name: String,
+    /// Fixed prefix; when absent, the launcher makes one unique to this run.
+    #[serde(default)]
+    pub prefix: Option<String>,
+    /// Scenario control.
+    #[serde(default)]
+    pub scenario: ScenarioSpec,
+    /// Processes, started in order.
+    #[serde(rename = "process")]
+    pub processes: Vec<ProcessSpec>,
+}
+
+/// The stack `cargo run -p launch` runs without arguments.
+pub const DEFAULT_STACK: &str = include_str!("../stacks/demo.toml");
+
+impl StackSpec {
+    /// Parse a stack file's text.
+    pub fn parse(text: &str) -> Result<Self, String> {
+        let s: StackSpec = toml::from_str(text).map_err(|e| e.to_string())?;
+        if s.processes.is_empty() {
+            return Err("a stack needs at least one [[process]]".into());
+        }
+        let mut names: Vec<&str> = s.processes.iter().map(|p| p.name.as_str()).collect();
+        names.sort_unstable();
+        if let Some(w) = names.windows(2).find(|w| w[0] == w[1]) {
+            return Err(format!("process name `{}` appears twice", w[0]));
+        }
+        Ok(s)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_stack_parses_with_defaults_filled_in() {
+        let s = StackSpec::parse(DEFAULT_STACK).unwrap();
+        assert_eq!(s.name, "demo");
+        assert!(s.scenario.end_on_event);
+        assert_eq!(s.processes[0].restart, RestartPolicy::OnFailure);
+        assert_eq!(s.processes[1].restart, RestartPolicy::Never);
+        assert_eq!(s.processes[1].max_restarts, 3);
+    }
+
+    #[test]
+    fn duplicate_names_and_unknown_keys_are_rejected() {
+        let dup = "name='x'\n[[process]]\nname='a'\npackage='p'\nbin='b'\n[[process]]\nname='a'\npackage='p'\nbin='c'\n";
+        assert!(StackSpec::parse(dup).unwrap_err().contains("twice"));
+        let unknown = "name='x'\n[[process]]\nname='a'\npackage='p'\nbin='b'\nrestrat='always'\n";
+        assert!(StackSpec::parse(unknown).unwrap_err().contains("restrat"));
+        assert!(StackSpec::parse("name='x'\nprocess=[]\n").is_err());
+    }
+}
