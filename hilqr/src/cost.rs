@@ -1,0 +1,149 @@
+//! Objectives: running cost J(x_k, u_k), terminal cost J_N(x_N) and optional transition costs
+//! J_Nj(x(t̄_j⁻)) (eq. 25), with their first and second derivatives in tangent coordinates.
+
+use crate::system::{Input, State, Tangent, TangentMatrix};
+use nalgebra::SMatrix;
+
+/// Second-order expansion of a running cost at (x, u).
+#[derive(Clone, Copy, Debug)]
+pub struct RunningExpansion<const NDX: usize, const NU: usize> {
+    /// J_x.
+    pub lx: Tangent<NDX>,
+    /// J_u.
+    pub lu: Input<NU>,
+    /// J_xx.
+    pub lxx: TangentMatrix<NDX>,
+    /// J_ux.
+    pub lux: SMatrix<f64, NU, NDX>,
+    /// J_uu.
+    pub luu: SMatrix<f64, NU, NU>,
+}
+
+impl<const NDX: usize, const NU: usize> Default for RunningExpansion<NDX, NU> {
+    fn default() -> Self {
+        Self { lx: Tangent::zeros(), lu: Input::zeros(), lxx: TangentMatrix::zeros(), lux: SMatrix::zeros(), luu: SMatrix::zeros() }
+    }
+}
+
+/// Second-order expansion of a state-only cost (terminal or transition).
+#[derive(Clone, Copy, Debug)]
+pub struct StateExpansion<const NDX: usize> {
+    /// Gradient.
+    pub vx: Tangent<NDX>,
+    /// Hessian.
+    pub vxx: TangentMatrix<NDX>,
+}
+
+/// An objective for a horizon of N knots (Crocoddyl's running + terminal models).
+///
+/// `M` is the system's mode type, used only by the transition cost.
+pub trait Cost<M, const NX: usize, const NDX: usize, const NU: usize> {
+    /// J(x_k, u_k) at knot k.
+    fn running(&self, k: usize, x: &State<NX>, u: &Input<NU>) -> f64;
+    /// Expansion of J at knot k.
+    fn running_expansion(&self, k: usize, x: &State<NX>, u: &Input<NU>, out: &mut RunningExpansion<NDX, NU>);
+    /// J_N(x_N).
+    fn terminal(&self, x: &State<NX>) -> f64;
+    /// Expansion of J_N.
+    fn terminal_expansion(&self, x: &State<NX>, out: &mut StateExpansion<NDX>);
+    /// Whether any transition cost is present (lets the solver skip that work).
+    fn has_transition_cost(&self) -> bool {
+        false
+    }
+    /// J_Nj at the pre-event state of a transition `from → to` at time `t`.
+    fn transition(&self, _from: M, _to: M, _t: f64, _x_minus: &State<NX>) -> f64 {
+        0.0
+    }
+    /// Expansion of J_Nj (only called when [`Cost::has_transition_cost`]).
+    fn transition_expansion(&self, _from: M, _to: M, _t: f64, _x_minus: &State<NX>, out: &mut StateExpansion<NDX>) {
+        out.vx.fill(0.0);
+        out.vxx.fill(0.0);
+    }
+}
+
+/// The paper's Sec. V objective on a vector-space state:
+/// J = Σ_k u_kᵀ R u_k + (x_N − x_des)ᵀ Q_N (x_N − x_des) (no ½ factors), plus an optional
+/// constant cost per transition of the listed kind (eq. 25 with J_Nj = constant).
+#[derive(Clone, Copy, Debug)]
+pub struct InputEffortCost<const N: usize, const NU: usize> {
+    /// Per-knot input weight R.
+    pub r: SMatrix<f64, NU, NU>,
+    /// Terminal weight Q_N.
+    pub q_terminal: SMatrix<f64, N, N>,
+    /// Target x_des.
+    pub x_des: SMatrix<f64, N, 1>,
+    /// Constant cost added for every transition (0: none, as in all of Sec. V).
+    pub per_transition: f64,
+}
+
+impl<M, const N: usize, const NU: usize> Cost<M, N, N, NU> for InputEffortCost<N, NU> {
+    fn running(&self, _k: usize, _x: &State<N>, u: &Input<NU>) -> f64 {
+        (u.transpose() * self.r * u)[0]
+    }
+    fn running_expansion(&self, _k: usize, _x: &State<N>, u: &Input<NU>, out: &mut RunningExpansion<N, NU>) {
+        out.lx.fill(0.0);
+        out.lxx.fill(0.0);
+        out.lux.fill(0.0);
+        out.lu = (self.r + self.r.transpose()) * u;
+        out.luu = self.r + self.r.transpose();
+    }
+    fn terminal(&self, x: &State<N>) -> f64 {
+        let d = x - self.x_des;
+        (d.transpose() * self.q_terminal * d)[0]
+    }
+    fn terminal_expansion(&self, x: &State<N>, out: &mut StateExpansion<N>) {
+        let d = x - self.x_des;
+        let q2 = self.q_terminal + self.q_terminal.transpose();
+        out.vx = q2 * d;
+        out.vxx = q2;
+    }
+    fn has_transition_cost(&self) -> bool {
+        self.per_transition != 0.0
+    }
+    fn transition(&self, _from: M, _to: M, _t: f64, _x: &State<N>) -> f64 {
+        self.per_transition
+    }
+}
+
+
+/// The Sec. V objective on a state manifold: J = Σ_k u_kᵀ R u_k + (x_N ⊖ x_des)ᵀ Q_N (x_N ⊖ x_des),
+/// with the difference taken by the system. Derivatives treat ∂(x ⊖ x_des)/∂δx as the
+/// identity, which is exact for vector spaces and abelian groups (the circle) and the usual
+/// Gauss-Newton approximation on SO(3).
+#[derive(Clone, Debug)]
+pub struct TangentEffortCost<S, const NX: usize, const NDX: usize, const NU: usize> {
+    /// The system, for `difference`.
+    pub system: S,
+    /// Per-knot input weight R.
+    pub r: SMatrix<f64, NU, NU>,
+    /// Terminal weight Q_N (tangent coordinates).
+    pub q_terminal: SMatrix<f64, NDX, NDX>,
+    /// Target x_des.
+    pub x_des: State<NX>,
+}
+
+impl<S, const NX: usize, const NDX: usize, const NU: usize> Cost<S::Mode, NX, NDX, NU> for TangentEffortCost<S, NX, NDX, NU>
+where
+    S: crate::system::HybridSystem<NX, NDX, NU>,
+{
+    fn running(&self, _k: usize, _x: &State<NX>, u: &Input<NU>) -> f64 {
+        (u.transpose() * self.r * u)[0]
+    }
+    fn running_expansion(&self, _k: usize, _x: &State<NX>, u: &Input<NU>, out: &mut RunningExpansion<NDX, NU>) {
+        out.lx.fill(0.0);
+        out.lxx.fill(0.0);
+        out.lux.fill(0.0);
+        out.lu = (self.r + self.r.transpose()) * u;
+        out.luu = self.r + self.r.transpose();
+    }
+    fn terminal(&self, x: &State<NX>) -> f64 {
+        let d = self.system.difference(&self.x_des, x);
+        (d.transpose() * self.q_terminal * d)[0]
+    }
+    fn terminal_expansion(&self, x: &State<NX>, out: &mut StateExpansion<NDX>) {
+        let d = self.system.difference(&self.x_des, x);
+        let q2 = self.q_terminal + self.q_terminal.transpose();
+        out.vx = q2 * d;
+        out.vxx = q2;
+    }
+}

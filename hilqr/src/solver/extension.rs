@@ -1,0 +1,198 @@
+//! Reference extensions for mode mismatches (paper III-D).
+//!
+//! The reference is split into hybrid segments j = 0..=M (M events). Segment j runs in one
+//! mode from its start (x₀ or the post-event state x⁺ of event j−1) to its end (the pre-event
+//! state x⁻ of event j, or x_N). A segment is extended *forward* past its end by flowing its
+//! mode with the end knot's input held, and *backward* before its start by flowing its mode
+//! backward in time with its first knot's input held. Extension states are computed lazily,
+//! one knot at a time, and cached for the whole iteration (the reference does not change
+//! during a line search); buffers are sized once.
+
+use super::settings::ExtensionRule;
+use crate::integrator::{flow_interval, IntegratorSettings};
+use crate::system::{HybridSystem, State};
+use crate::trajectory::Trajectory;
+
+/// One hybrid segment of the reference.
+#[derive(Clone, Copy, Debug)]
+pub struct Segment<M, const NX: usize> {
+    /// The segment's mode.
+    pub mode: M,
+    /// Start time and state (post-event).
+    pub t_start: f64,
+    /// Post-event state at the start.
+    pub x_start: State<NX>,
+    /// Step containing the starting event (None for segment 0).
+    pub start_step: Option<usize>,
+    /// End time (event time, or t_N).
+    pub t_end: f64,
+    /// Pre-event state at the end (or x_N).
+    pub x_end: State<NX>,
+    /// Step containing the ending event (None for the last segment).
+    pub end_step: Option<usize>,
+}
+
+/// Where the forward pass takes its reference from at one knot.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ReferenceSource {
+    /// Knot k of the reference itself.
+    Knot,
+    /// Forward extension of segment j (the candidate lags); gains of the segment's end step.
+    Forward(usize),
+    /// Backward extension of segment j (the candidate leads); gains of its first full step.
+    Backward(usize),
+    /// Past the reference's last transition: terminal state and last gains held.
+    Terminal,
+}
+
+/// Segments of the reference and cached extension states.
+#[derive(Clone, Debug)]
+pub struct Extensions<M, const NX: usize> {
+    /// Segments of the current reference.
+    pub segments: Vec<Segment<M, NX>>,
+    forward: Vec<Vec<State<NX>>>,
+    backward: Vec<Vec<State<NX>>>,
+}
+
+impl<M: Copy + PartialEq, const NX: usize> Extensions<M, NX> {
+    /// Sizes the buffers for `max_segments` segments over `n` steps.
+    pub fn new(max_segments: usize, n: usize) -> Self {
+        Self {
+            segments: Vec::with_capacity(max_segments),
+            forward: (0..max_segments).map(|_| Vec::with_capacity(n + 1)).collect(),
+            backward: (0..max_segments).map(|_| Vec::with_capacity(n + 1)).collect(),
+        }
+    }
+
+    /// Rebuilds the segments from a reference and clears the caches. Returns false when the
+    /// reference has more segments than the buffers hold (extensions are then disabled).
+    pub fn rebuild<const NU: usize>(&mut self, r: &Trajectory<M, NX, NU>) -> bool {
+        self.segments.clear();
+        let n = r.horizon();
+        let cap = self.forward.len();
+        let mut cur = Segment { mode: r.modes[0], t_start: r.t0, x_start: r.xs[0], start_step: None, t_end: r.time(n), x_end: r.xs[n], end_step: None };
+        for (k, e) in r.all_events() {
+            if self.segments.len() + 1 >= cap {
+                self.segments.clear();
+                return false;
+            }
+            cur.t_end = e.t;
+            cur.x_end = e.x_minus;
+            cur.end_step = Some(k);
+            self.segments.push(cur);
+            cur = Segment { mode: e.to, t_start: e.t, x_start: e.x_plus, start_step: Some(k), t_end: r.time(n), x_end: r.xs[n], end_step: None };
+        }
+        self.segments.push(cur);
+        for v in self.forward.iter_mut().chain(self.backward.iter_mut()) {
+            v.clear();
+        }
+        true
+    }
+
+    /// Chooses the reference source at knot k for a candidate in `mode` after `count` events.
+    pub fn source<const NU: usize>(&self, rule: ExtensionRule, r: &Trajectory<M, NX, NU>, k: usize, mode: M, count: usize) -> ReferenceSource {
+        if self.segments.is_empty() {
+            return ReferenceSource::Knot;
+        }
+        let ref_count = r.transitions_before[k];
+        let last = self.segments.len() - 1;
+        match rule {
+            ExtensionRule::None => ReferenceSource::Knot,
+            ExtensionRule::BySegment => {
+                if count == ref_count {
+                    ReferenceSource::Knot
+                } else if count < ref_count {
+                    ReferenceSource::Forward(count)
+                } else if count <= last {
+                    ReferenceSource::Backward(count)
+                } else {
+                    ReferenceSource::Terminal
+                }
+            }
+            ExtensionRule::ByMode => {
+                if mode == r.modes[k] {
+                    return ReferenceSource::Knot;
+                }
+                let tk = r.time(k);
+                let prev = (0..ref_count.min(last + 1)).rev().find(|&j| self.segments[j].mode == mode);
+                let next = (ref_count + 1..=last).find(|&j| self.segments[j].mode == mode);
+                match (prev, next) {
+                    (Some(p), Some(q)) => {
+                        if tk - self.segments[p].t_end <= self.segments[q].t_start - tk {
+                            ReferenceSource::Forward(p)
+                        } else {
+                            ReferenceSource::Backward(q)
+                        }
+                    }
+                    (Some(p), None) => ReferenceSource::Forward(p),
+                    (None, Some(q)) => ReferenceSource::Backward(q),
+                    (None, None) => ReferenceSource::Terminal,
+                }
+            }
+        }
+    }
+
+    /// The knot whose input and gains are held for a source (and `k` itself for `Knot`).
+    pub fn gain_knot(&self, src: ReferenceSource, k: usize, n: usize) -> usize {
+        match src {
+            ReferenceSource::Knot => k,
+            ReferenceSource::Forward(j) => self.segments[j].end_step.unwrap_or(n - 1),
+            ReferenceSource::Backward(j) => self.segments[j].start_step.map_or(0, |s| (s + 1).min(n - 1)),
+            ReferenceSource::Terminal => n - 1,
+        }
+    }
+
+    /// The reference state at knot k for a source, computing and caching extension states.
+    pub fn state<S, const NDX: usize, const NU: usize>(
+        &mut self,
+        sys: &S,
+        data: &mut S::Data,
+        integ: &IntegratorSettings,
+        r: &Trajectory<M, NX, NU>,
+        src: ReferenceSource,
+        k: usize,
+    ) -> State<NX>
+    where
+        S: HybridSystem<NX, NDX, NU, Mode = M>,
+    {
+        let n = r.horizon();
+        match src {
+            ReferenceSource::Knot => r.xs[k],
+            ReferenceSource::Terminal => r.xs[n],
+            ReferenceSource::Forward(j) => {
+                let seg = self.segments[j];
+                let Some(e) = seg.end_step else { return r.xs[k] };
+                if k <= e {
+                    return seg.x_end;
+                }
+                let u = r.us[e];
+                let cache = &mut self.forward[j];
+                while cache.len() < k - e {
+                    let i = cache.len(); // state at knot e + 1 + i
+                    let (t_from, x_from) = if i == 0 { (seg.t_end, seg.x_end) } else { (r.time(e + i), cache[i - 1]) };
+                    let t_to = r.time(e + 1 + i);
+                    let x = flow_interval(sys, data, integ.method, integ.max_step, seg.mode, t_from, &x_from, &u, t_to - t_from, None);
+                    cache.push(x);
+                }
+                cache[k - e - 1]
+            }
+            ReferenceSource::Backward(j) => {
+                let seg = self.segments[j];
+                let Some(s) = seg.start_step else { return r.xs[k] };
+                if k > s {
+                    return seg.x_start;
+                }
+                let u = r.us[(s + 1).min(n - 1)];
+                let cache = &mut self.backward[j];
+                while cache.len() < s - k + 1 {
+                    let i = cache.len(); // state at knot s − i
+                    let (t_from, x_from) = if i == 0 { (seg.t_start, seg.x_start) } else { (r.time(s - i + 1), cache[i - 1]) };
+                    let t_to = r.time(s - i);
+                    let x = flow_interval(sys, data, integ.method, integ.max_step, seg.mode, t_from, &x_from, &u, t_to - t_from, None);
+                    cache.push(x);
+                }
+                cache[s - k]
+            }
+        }
+    }
+}

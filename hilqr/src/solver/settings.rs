@@ -1,0 +1,112 @@
+//! Solver settings: one struct with public fields, each documented with its default.
+
+use crate::integrator::IntegratorSettings;
+use crate::saltation::TransitionLinearization;
+use std::time::Duration;
+
+/// How a step that contains an event is linearised.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum StepLinearization {
+    /// The paper's choice (eq. 27-28): the event is placed at the end of the step,
+    /// A = Ξ·f_x, B = Ξ·f_u with f the pre-event mode's step over the whole Δ. Default.
+    EventAtEnd,
+    /// The exact composition Φ_post(Δ − τ)·Ξ·Φ_pre(τ), including the input term Ξ_u.
+    Exact,
+}
+
+/// How the forward pass picks the reference (state, input, gains) on a mode mismatch (III-D).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum ExtensionRule {
+    /// No extension: always knot k of the reference (the paper's "No Ext." row).
+    None,
+    /// Compare transition counts: a candidate with fewer transitions than the reference at
+    /// knot k follows the forward extension of its own segment, one with more follows the
+    /// backward extension of the segment it is in. Default.
+    BySegment,
+    /// Compare modes: on a mismatch follow the reference segment of the candidate's mode that
+    /// is nearest in time — an earlier one forward-extended (lagging), a later one
+    /// backward-extended (leading).
+    ByMode,
+}
+
+/// Backtracking line search on the ratio of actual to expected reduction.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct LineSearchSettings {
+    /// First step size. Default 1.
+    pub alpha_init: f64,
+    /// Factor between tries. Default 0.5.
+    pub alpha_factor: f64,
+    /// Number of tries before giving up on this regularisation. Default 12.
+    pub max_tries: usize,
+    /// Accept when actual / expected reduction ≥ this. Default 0.1 (as the authors' code).
+    pub accept_ratio: f64,
+}
+
+impl Default for LineSearchSettings {
+    fn default() -> Self {
+        Self { alpha_init: 1.0, alpha_factor: 0.5, max_tries: 12, accept_ratio: 0.1 }
+    }
+}
+
+/// Levenberg-Marquardt regularisation μI on Q_uu with the schedule of Tassa et al. [20].
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct RegularizationSettings {
+    /// μ at the first iteration. Default 0.
+    pub mu_init: f64,
+    /// Smallest non-zero μ; below it μ is set to 0. Default 1e-6.
+    pub mu_min: f64,
+    /// Largest μ; past it the solve stops. Default 1e10.
+    pub mu_max: f64,
+    /// Growth factor Δ₀ of the schedule. Default 2.
+    pub factor: f64,
+}
+
+impl Default for RegularizationSettings {
+    fn default() -> Self {
+        Self { mu_init: 0.0, mu_min: 1e-6, mu_max: 1e10, factor: 2.0 }
+    }
+}
+
+/// All solver settings.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SolverSettings {
+    /// Ξ (default) or D_xR through transitions.
+    pub transition: TransitionLinearization,
+    /// Linearisation of steps with events. Default [`StepLinearization::EventAtEnd`].
+    pub step_linearization: StepLinearization,
+    /// Reference extension rule. Default [`ExtensionRule::BySegment`].
+    pub extension: ExtensionRule,
+    /// Event-driven integrator settings.
+    pub integrator: IntegratorSettings,
+    /// Converged when |δJ| (expected reduction at α = 1, without regularisation) ≤ this.
+    /// Default 1e-3; set per problem.
+    pub convergence_tol: f64,
+    /// Iteration cap. Default 200.
+    pub max_iterations: usize,
+    /// Wall-clock budget per solve (`None`: unlimited).
+    pub time_budget: Option<Duration>,
+    /// Line search.
+    pub line_search: LineSearchSettings,
+    /// Regularisation.
+    pub regularization: RegularizationSettings,
+    /// Most hybrid segments a reference may have for extensions (buffers are sized once).
+    /// Default 64.
+    pub max_segments: usize,
+}
+
+impl Default for SolverSettings {
+    fn default() -> Self {
+        Self {
+            transition: TransitionLinearization::Saltation,
+            step_linearization: StepLinearization::EventAtEnd,
+            extension: ExtensionRule::BySegment,
+            integrator: IntegratorSettings::default(),
+            convergence_tol: 1e-3,
+            max_iterations: 200,
+            time_budget: None,
+            line_search: LineSearchSettings::default(),
+            regularization: RegularizationSettings::default(),
+            max_segments: 64,
+        }
+    }
+}

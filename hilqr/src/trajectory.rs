@@ -1,0 +1,64 @@
+//! A hybrid trajectory over N knots: states, inputs, the mode at every knot and the events
+//! inside every step. Buffers are sized once ([`Trajectory::new`]) and overwritten in place.
+
+use crate::integrator::Event;
+use crate::system::{Input, State};
+
+/// A hybrid trajectory of N steps (N + 1 knots).
+#[derive(Clone, Debug)]
+pub struct Trajectory<M, const NX: usize, const NU: usize> {
+    /// Start time t₀.
+    pub t0: f64,
+    /// Knot interval Δ.
+    pub dt: f64,
+    /// x_k, k = 0..=N.
+    pub xs: Vec<State<NX>>,
+    /// u_k, k = 0..N.
+    pub us: Vec<Input<NU>>,
+    /// Mode at t_k (before any event of step k), k = 0..=N.
+    pub modes: Vec<M>,
+    /// Number of events strictly before t_k (in steps 0..k), k = 0..=N.
+    pub transitions_before: Vec<usize>,
+    /// Events inside step k, in time order (capacity reserved once).
+    pub events: Vec<Vec<Event<M, NX>>>,
+    /// Total cost J of the trajectory.
+    pub cost: f64,
+}
+
+impl<M: Copy, const NX: usize, const NU: usize> Trajectory<M, NX, NU> {
+    /// Allocates a trajectory of `n` steps whose per-step event lists hold `max_events` events.
+    pub fn new(n: usize, t0: f64, dt: f64, mode: M, max_events: usize) -> Self {
+        Self {
+            t0,
+            dt,
+            xs: vec![State::zeros(); n + 1],
+            us: vec![Input::zeros(); n],
+            modes: vec![mode; n + 1],
+            transitions_before: vec![0; n + 1],
+            events: (0..n).map(|_| Vec::with_capacity(max_events)).collect(),
+            cost: f64::INFINITY,
+        }
+    }
+    /// Number of steps N.
+    pub fn horizon(&self) -> usize {
+        self.us.len()
+    }
+    /// t_k.
+    pub fn time(&self, k: usize) -> f64 {
+        self.t0 + k as f64 * self.dt
+    }
+    /// Total number of events.
+    pub fn transition_count(&self) -> usize {
+        self.transitions_before[self.horizon()]
+    }
+    /// Iterates over all events with the index of the step that contains them.
+    pub fn all_events(&self) -> impl Iterator<Item = (usize, &Event<M, NX>)> {
+        self.events.iter().enumerate().flat_map(|(k, ev)| ev.iter().map(move |e| (k, e)))
+    }
+    /// The mode sequence (mode of every hybrid segment), e.g. [Falling, Rising, Falling].
+    pub fn mode_sequence(&self) -> Vec<M> {
+        let mut seq = vec![self.modes[0]];
+        seq.extend(self.all_events().map(|(_, e)| e.to));
+        seq
+    }
+}
