@@ -1,0 +1,83 @@
+//! Subscribing every topic of a prefix and writing what arrives.
+//!
+//! The recorder is just another subscriber: every service uses safe overflow, so a recorder that
+//! falls behind loses its own oldest samples (counted from sequence gaps) and never slows a
+//! publisher. It records samples unvalidated — a recording of a fault should contain the fault.
+
+use msgs::{Bus, BusError, Topic, TopicSubscriber};
+
+use crate::kind::TopicKind;
+use crate::writer::{McapRecorder, RecordError};
+
+/// Why capture failed.
+#[derive(Debug, thiserror::Error)]
+pub enum CaptureError {
+    /// Opening a subscriber failed.
+    #[error(transparent)]
+    Bus(#[from] BusError),
+    /// Writing failed.
+    #[error(transparent)]
+    Record(#[from] RecordError),
+}
+
+/// One subscribed topic.
+trait Tap {
+    fn kind(&self) -> TopicKind;
+    fn drain(&mut self, out: &mut McapRecorder) -> Result<usize, CaptureError>;
+    fn lost(&self) -> u64;
+}
+
+struct TopicTap<T: Topic> {
+    kind: TopicKind,
+    sub: TopicSubscriber<T>,
+}
+
+impl<T: Topic> Tap for TopicTap<T> {
+    fn kind(&self) -> TopicKind {
+        self.kind
+    }
+    fn drain(&mut self, out: &mut McapRecorder) -> Result<usize, CaptureError> {
+        let mut n = 0;
+        while let Some(s) = self.sub.receive_unvalidated()? {
+            out.write(self.kind, s.payload())?;
+            n += 1;
+        }
+        Ok(n)
+    }
+    fn lost(&self) -> u64 {
+        self.sub.stats().lost
+    }
+}
+
+/// Subscribers for a set of topics on one bus.
+pub struct Capture {
+    taps: Vec<Box<dyn Tap>>,
+}
+
+impl Capture {
+    /// Subscribe `topics` with the largest buffer each topic allows.
+    pub fn new(bus: &Bus, topics: &[TopicKind]) -> Result<Self, CaptureError> {
+        let mut taps: Vec<Box<dyn Tap>> = Vec::new();
+        for &kind in topics {
+            let tap: Box<dyn Tap> = crate::with_topic_type!(kind, T => {
+                Box::new(TopicTap::<T> { kind, sub: bus.subscriber::<T>(<T as Topic>::SUBSCRIBER_MAX_BUFFER)? })
+            });
+            taps.push(tap);
+        }
+        Ok(Self { taps })
+    }
+
+    /// Write everything that has arrived; returns the number of samples written.
+    pub fn drain(&mut self, out: &mut McapRecorder) -> Result<usize, CaptureError> {
+        let mut n = 0;
+        for t in &mut self.taps {
+            n += t.drain(out)?;
+        }
+        Ok(n)
+    }
+
+    /// Samples lost to overflow, per topic.
+    pub fn lost(&self) -> Vec<(TopicKind, u64)> {
+        self.taps.iter().map(|t| (t.kind(), t.lost())).collect()
+    }
+}

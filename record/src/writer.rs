@@ -1,0 +1,108 @@
+//! Writing samples to an MCAP file.
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::Path;
+
+use mcap::records::MessageHeader;
+use msgs::Topic;
+
+use crate::kind::{as_bytes, TopicKind, MESSAGE_ENCODING, SCHEMA_ENCODING};
+
+/// Why recording failed.
+#[derive(Debug, thiserror::Error)]
+pub enum RecordError {
+    /// Creating or writing the file failed.
+    #[error("cannot write {path}: {message}")]
+    Write {
+        /// File path.
+        path: String,
+        /// What went wrong.
+        message: String,
+    },
+}
+
+/// Per-topic counters of a recording.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct TopicCount {
+    /// Samples written.
+    pub messages: u64,
+    /// Payload bytes written (before compression).
+    pub bytes: u64,
+    /// First and last log time, ns.
+    pub first_ns: u64,
+    /// See `first_ns`.
+    pub last_ns: u64,
+}
+
+/// An MCAP writer with one channel per topic, written in chunks of `chunk_size` bytes so that a
+/// recorder killed mid-run leaves a file readable up to its last complete chunk.
+pub struct McapRecorder {
+    writer: mcap::Writer<BufWriter<File>>,
+    channels: BTreeMap<TopicKind, u16>,
+    counts: BTreeMap<TopicKind, TopicCount>,
+    path: String,
+}
+
+impl McapRecorder {
+    /// Create `path` with a channel for each of `topics`.
+    pub fn create(path: &Path, topics: &[TopicKind], chunk_size: u64) -> Result<Self, RecordError> {
+        let p = path.display().to_string();
+        let err = |e: &dyn std::fmt::Display| RecordError::Write { path: p.clone(), message: e.to_string() };
+        let file = File::create(path).map_err(|e| err(&e))?;
+        let mut writer = mcap::WriteOptions::new()
+            .profile("hilqr")
+            .compression(Some(mcap::Compression::Zstd))
+            .chunk_size(Some(chunk_size))
+            .create(BufWriter::new(file))
+            .map_err(|e| err(&e))?;
+        let mut channels = BTreeMap::new();
+        for &k in topics {
+            let schema = writer.add_schema(k.type_name(), SCHEMA_ENCODING, k.schema_text().as_bytes()).map_err(|e| err(&e))?;
+            let mut meta = BTreeMap::new();
+            meta.insert("size".to_string(), k.size().to_string());
+            meta.insert("schema_version".to_string(), msgs::SCHEMA_VERSION.to_string());
+            let ch = writer.add_channel(schema, k.service(), MESSAGE_ENCODING, &meta).map_err(|e| err(&e))?;
+            channels.insert(k, ch);
+        }
+        Ok(Self { writer, channels, counts: BTreeMap::new(), path: p })
+    }
+
+    /// Write one sample; log and publish time are its header stamp, the sequence its header seq.
+    pub fn write<T: Topic>(&mut self, kind: TopicKind, sample: &T) -> Result<(), RecordError> {
+        let Some(&channel_id) = self.channels.get(&kind) else { return Ok(()) };
+        let h = sample.header();
+        let data = as_bytes(sample);
+        let header = MessageHeader { channel_id, sequence: h.seq as u32, log_time: h.stamp_ns, publish_time: h.stamp_ns };
+        self.writer
+            .write_to_known_channel(&header, data)
+            .map_err(|e| RecordError::Write { path: self.path.clone(), message: e.to_string() })?;
+        let c = self.counts.entry(kind).or_default();
+        if c.messages == 0 {
+            c.first_ns = h.stamp_ns;
+        }
+        c.messages += 1;
+        c.bytes += data.len() as u64;
+        c.last_ns = h.stamp_ns;
+        Ok(())
+    }
+
+    /// Push buffered bytes to the file (completed chunks become durable).
+    pub fn flush(&mut self) -> Result<(), RecordError> {
+        self.writer.flush().map_err(|e| RecordError::Write { path: self.path.clone(), message: e.to_string() })
+    }
+
+    /// Counters so far.
+    pub fn counts(&self) -> &BTreeMap<TopicKind, TopicCount> {
+        &self.counts
+    }
+
+    /// Write the summary section and close the file; returns the counters.
+    pub fn finish(mut self) -> Result<BTreeMap<TopicKind, TopicCount>, RecordError> {
+        self.writer.finish().map_err(|e| RecordError::Write { path: self.path.clone(), message: e.to_string() })?;
+        let mut inner = self.writer.into_inner();
+        inner.flush().map_err(|e| RecordError::Write { path: self.path.clone(), message: e.to_string() })?;
+        Ok(self.counts)
+    }
+}
