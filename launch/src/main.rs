@@ -26,6 +26,9 @@ struct Args {
     /// Print one JSON summary object on the last line.
     #[arg(long)]
     json: bool,
+    /// Output directory of this run (recordings, plots): `{out}` in the stack file.
+    #[arg(long)]
+    out_dir: Option<PathBuf>,
 }
 
 fn main() {
@@ -41,13 +44,17 @@ fn main() {
     let stack = StackSpec::parse(&text).unwrap_or_else(|e| fail(&format!("invalid stack file: {e}")));
     let prefix = args.prefix.clone().or(stack.prefix.clone()).unwrap_or_else(|| format!("hq_{}_{}", stack.name, std::process::id()));
 
+    let out_dir = args.out_dir.clone().unwrap_or_else(|| PathBuf::from("out").join(&stack.name));
+    std::fs::create_dir_all(&out_dir).unwrap_or_else(|e| fail(&format!("cannot create {}: {e}", out_dir.display())));
+    let out = out_dir.display().to_string();
     if !args.no_build {
-        let mut pkgs: Vec<&str> = stack.processes.iter().map(|p| p.package.as_str()).collect();
+        let mut pkgs: Vec<&str> = stack.processes.iter().map(|p| p.package.as_str()).chain(stack.post.iter().map(|p| p.package.as_str())).collect();
         pkgs.sort_unstable();
         pkgs.dedup();
         binaries::build(&pkgs).unwrap_or_else(|e| fail(&e));
     }
     let paths: Vec<PathBuf> = stack.processes.iter().map(|p| binaries::locate(&p.bin).unwrap_or_else(|e| fail(&e))).collect();
+    let post_paths: Vec<PathBuf> = stack.post.iter().map(|p| binaries::locate(&p.bin).unwrap_or_else(|e| fail(&e))).collect();
 
     install_shutdown_handler();
     // The launcher listens for the scenario's end on the stack's prefix.
@@ -56,7 +63,7 @@ fn main() {
 
     eprintln!("[launch] stack `{}` on prefix `{prefix}`: {} processes", stack.name, stack.processes.len());
     let start = Instant::now();
-    let mut sup = Supervisor::new(&stack, paths, &prefix);
+    let mut sup = Supervisor::new(&stack, paths, &prefix, &out);
     let mut sink = LineSink::default();
     let mut scenario_value = None;
     let outcome = loop {
@@ -85,8 +92,27 @@ fn main() {
     while let Ok(l) = sup.lines.try_recv() {
         sink.handle(l);
     }
+    let mut post_ok = true;
+    for (p, path) in stack.post.iter().zip(&post_paths) {
+        let res = std::process::Command::new(path).args(launch::stack::expand_args(&p.args, &out, &prefix)).output();
+        match res {
+            Ok(o) => {
+                for line in String::from_utf8_lossy(&o.stdout).lines() {
+                    println!("[{}] {line}", p.name);
+                }
+                for line in String::from_utf8_lossy(&o.stderr).lines() {
+                    eprintln!("[{}] {line}", p.name);
+                }
+                post_ok &= o.status.success();
+            }
+            Err(e) => {
+                eprintln!("[launch] cannot run {}: {e}", p.name);
+                post_ok = false;
+            }
+        }
+    }
     let reports = sup.reports();
-    let ok = matches!(outcome, Outcome::ScenarioEnd | Outcome::AllExited) && reports.iter().all(|r| !r.failed);
+    let ok = matches!(outcome, Outcome::ScenarioEnd | Outcome::AllExited) && reports.iter().all(|r| !r.failed) && post_ok;
 
     println!("stack `{}`: {} after {:.1} s", stack.name, outcome.as_str(), start.elapsed().as_secs_f64());
     for r in &reports {
@@ -98,7 +124,7 @@ fn main() {
             .map(|r| serde_json::json!({"name": r.name, "restarts": r.restarts, "exit_code": r.exit_code, "failed": r.failed}))
             .collect();
         let summary = serde_json::json!({
-            "stack": stack.name, "prefix": prefix, "outcome": outcome.as_str(), "ok": ok,
+            "stack": stack.name, "prefix": prefix, "outcome": outcome.as_str(), "ok": ok, "out_dir": out,
             "duration_s": start.elapsed().as_secs_f64(), "scenario_value": scenario_value,
             "processes": procs, "summaries": sink.summaries,
         });

@@ -68,7 +68,25 @@ impl Default for ScenarioSpec {
     }
 }
 
+/// A command run after the stack has stopped (e.g. plotting the recording).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PostSpec {
+    /// Tag for its output.
+    pub name: String,
+    /// Cargo package that builds the binary.
+    pub package: String,
+    /// Binary name.
+    pub bin: String,
+    /// Arguments (placeholders `{out}` and `{prefix}` are substituted).
+    #[serde(default)]
+    pub args: Vec<String>,
+}
+
 /// A stack file.
+///
+/// In every `args` list, `{out}` is replaced by the run's output directory (`--out-dir`, default
+/// `out/<stack name>`) and `{prefix}` by the stack prefix.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct StackSpec {
@@ -83,6 +101,14 @@ pub struct StackSpec {
     /// Processes, started in order.
     #[serde(rename = "process")]
     pub processes: Vec<ProcessSpec>,
+    /// Commands run in order after the stack stopped.
+    #[serde(default, rename = "post")]
+    pub post: Vec<PostSpec>,
+}
+
+/// Substitute `{out}` and `{prefix}` in `args`.
+pub fn expand_args(args: &[String], out: &str, prefix: &str) -> Vec<String> {
+    args.iter().map(|a| a.replace("{out}", out).replace("{prefix}", prefix)).collect()
 }
 
 /// The stack `cargo run -p launch` runs without arguments.
@@ -113,9 +139,17 @@ mod tests {
         let s = StackSpec::parse(DEFAULT_STACK).unwrap();
         assert_eq!(s.name, "demo");
         assert!(s.scenario.end_on_event);
-        assert_eq!(s.processes[0].restart, RestartPolicy::OnFailure);
-        assert_eq!(s.processes[1].restart, RestartPolicy::Never);
-        assert_eq!(s.processes[1].max_restarts, 3);
+        let by_name = |n: &str| s.processes.iter().find(|p| p.name == n).unwrap();
+        assert_eq!(by_name("listener").restart, RestartPolicy::OnFailure);
+        assert_eq!(by_name("talker").restart, RestartPolicy::Never);
+        assert_eq!(by_name("talker").max_restarts, 3);
+        assert!(s.post.iter().any(|p| p.bin == "record"));
+    }
+
+    #[test]
+    fn placeholders_are_expanded() {
+        let a = expand_args(&["--out".into(), "{out}/run.mcap".into(), "{prefix}".into()], "out/x", "p1");
+        assert_eq!(a, vec!["--out", "out/x/run.mcap", "p1"]);
     }
 
     #[test]

@@ -78,6 +78,7 @@ pub struct ProcessReport {
 pub struct Supervisor {
     procs: Vec<Running>,
     prefix: String,
+    out_dir: String,
     lines_tx: mpsc::Sender<ChildLine>,
     /// Receives children's output lines.
     pub lines: mpsc::Receiver<ChildLine>,
@@ -86,7 +87,7 @@ pub struct Supervisor {
 
 impl Supervisor {
     /// Prepare the stack (binaries already located).
-    pub fn new(stack: &StackSpec, paths: Vec<PathBuf>, prefix: &str) -> Self {
+    pub fn new(stack: &StackSpec, paths: Vec<PathBuf>, prefix: &str, out_dir: &str) -> Self {
         let (lines_tx, lines) = mpsc::channel();
         let procs = stack
             .processes
@@ -95,12 +96,12 @@ impl Supervisor {
             .zip(paths)
             .map(|(spec, path)| Running { spec, path, child: None, readers: Vec::new(), restarts: 0, last_status: None, started: false, failed: false })
             .collect();
-        Self { procs, prefix: prefix.to_string(), lines_tx, lines, start: Instant::now() }
+        Self { procs, prefix: prefix.to_string(), out_dir: out_dir.to_string(), lines_tx, lines, start: Instant::now() }
     }
 
-    fn spawn(prefix: &str, tx: &mpsc::Sender<ChildLine>, p: &mut Running) -> Result<(), String> {
+    fn spawn(prefix: &str, out_dir: &str, tx: &mpsc::Sender<ChildLine>, p: &mut Running) -> Result<(), String> {
         let mut cmd = Command::new(&p.path);
-        cmd.args(&p.spec.args);
+        cmd.args(crate::stack::expand_args(&p.spec.args, out_dir, prefix));
         if p.spec.pass_prefix {
             cmd.arg("--prefix").arg(prefix);
         }
@@ -125,7 +126,7 @@ impl Supervisor {
         let mut failed = false;
         for p in &mut self.procs {
             if !p.started && elapsed >= p.spec.start_delay_s {
-                if let Err(e) = Self::spawn(&self.prefix, &self.lines_tx, p) {
+                if let Err(e) = Self::spawn(&self.prefix, &self.out_dir, &self.lines_tx, p) {
                     eprintln!("[launch] {e}");
                     p.failed = true;
                     p.started = true;
@@ -145,7 +146,7 @@ impl Supervisor {
             if wants_restart && p.restarts < p.spec.max_restarts {
                 p.restarts += 1;
                 eprintln!("[launch] {} exited ({status}); restart {}/{}", p.spec.name, p.restarts, p.spec.max_restarts);
-                if let Err(e) = Self::spawn(&self.prefix, &self.lines_tx, p) {
+                if let Err(e) = Self::spawn(&self.prefix, &self.out_dir, &self.lines_tx, p) {
                     eprintln!("[launch] {e}");
                     p.failed = true;
                     failed = true;

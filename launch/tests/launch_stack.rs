@@ -12,8 +12,13 @@ fn last_json(out: &str) -> serde_json::Value {
     serde_json::from_str(last).unwrap_or_else(|e| panic!("last line is not JSON ({e}):\n{out}"))
 }
 
+fn out_dir(tag: &str) -> std::path::PathBuf {
+    std::env::temp_dir().join(format!("hq_launch_{}_{tag}", std::process::id()))
+}
+
 fn run(args: &[&str]) -> (Option<i32>, String) {
-    let out = Command::new(LAUNCH).args(args).stderr(Stdio::inherit()).output().expect("run launch");
+    let dir = out_dir(&args.join("_").replace(['/', ' '], ""));
+    let out = Command::new(LAUNCH).args(args).arg("--out-dir").arg(&dir).stderr(Stdio::inherit()).output().expect("run launch");
     (out.status.code(), String::from_utf8_lossy(&out.stdout).into_owned())
 }
 
@@ -30,6 +35,11 @@ fn default_stack_runs_to_the_scenario_end_and_prints_the_summary_last() {
     assert!(rx > 2900 && rx + lost <= 3000, "{s}");
     // Child output came before the summary.
     assert!(out.contains("[talker]") && out.find("[listener] summary").unwrap() < out.rfind('{').unwrap());
+    // The run was recorded and the post step plotted it from the recording.
+    let dir = std::path::PathBuf::from(s["out_dir"].as_str().unwrap());
+    assert!(std::fs::metadata(dir.join("run.mcap")).unwrap().len() > 1000, "recording missing");
+    assert!(dir.join("plots/joint_torques.svg").is_file(), "plot missing");
+    let _ = std::fs::remove_dir_all(dir);
 }
 
 fn write_stack(name: &str, text: &str) -> std::path::PathBuf {
@@ -84,7 +94,11 @@ bin = "demo_talker"
 args = ["--count", "1000000"]
 "#,
     );
-    let child = Command::new(LAUNCH).args([stack.to_str().unwrap(), "--no-build", "--json"]).stdout(Stdio::piped()).spawn().unwrap();
+    let child = Command::new(LAUNCH)
+        .args([stack.to_str().unwrap(), "--no-build", "--json", "--out-dir", out_dir("int").to_str().unwrap()])
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
     std::thread::sleep(Duration::from_millis(800));
     // SAFETY: signalling our own child.
     unsafe { libc::kill(child.id() as i32, libc::SIGINT) };
