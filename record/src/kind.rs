@@ -89,9 +89,10 @@ impl TopicKind {
         Self::ALL.into_iter().find(|k| k.short_name() == name || k.service() == name)
     }
 
-    /// Rust type name of the payload.
-    pub fn type_name(self) -> &'static str {
-        with_topic_type!(self, T => std::any::type_name::<T>())
+    /// Schema name of the payload: "hilqr::" + the type's name (the pinned iceoryx2 type names).
+    pub fn type_name(self) -> String {
+        let full = with_topic_type!(self, T => std::any::type_name::<T>());
+        format!("hilqr::{}", full.rsplit("::").next().unwrap_or(full))
     }
 
     /// Size of one sample in bytes.

@@ -59,7 +59,7 @@ impl McapRecorder {
             .map_err(|e| err(&e))?;
         let mut channels = BTreeMap::new();
         for &k in topics {
-            let schema = writer.add_schema(k.type_name(), SCHEMA_ENCODING, k.schema_text().as_bytes()).map_err(|e| err(&e))?;
+            let schema = writer.add_schema(&k.type_name(), SCHEMA_ENCODING, k.schema_text().as_bytes()).map_err(|e| err(&e))?;
             let mut meta = BTreeMap::new();
             meta.insert("size".to_string(), k.size().to_string());
             meta.insert("schema_version".to_string(), msgs::SCHEMA_VERSION.to_string());
