@@ -7,7 +7,9 @@ use crate::motors::{motor_leg_joint, JointKind, NUM_MOTORS};
 
 /// Hip (abduction) joint range, rad (URDF ±46°).
 pub const HIP_RANGE: (f64, f64) = (-0.802851455917, 0.802851455917);
-/// Thigh joint range, rad (URDF −60°..240°).
+/// Thigh joint range, rad (URDF −60°..240°). The URDF's decimal literals are kept verbatim (a test
+/// in `dynamics` compares the URDF against these), hence not `FRAC_PI_3`.
+#[allow(clippy::approx_constant)]
 pub const THIGH_RANGE: (f64, f64) = (-1.0471975512, 4.18879020479);
 /// Calf (knee) joint range, rad (URDF −154.5°..−52.5°).
 pub const CALF_RANGE: (f64, f64) = (-2.69653369433, -0.916297857297);
