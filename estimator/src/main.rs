@@ -1,0 +1,116 @@
+//! `estimator`: wakes on each `LowState`, publishes `EstimatedState`.
+//!
+//! Liveness: when no `LowState` arrives for `process.stale-timeout-ms` (wall clock), it keeps
+//! publishing constant-velocity predictions flagged `stale input` every `process.predict-period-ms`,
+//! so the tracker sees the loss and damps; it says so in the log, and again when input returns.
+
+use std::time::{Duration, Instant};
+
+use clap::Parser;
+use estimator::{Estimator, EstimatorConfig};
+use msgs::process::{init, load_config, shutdown_requested, CommonArgs, JitterWindow, RateLimiter};
+use msgs::{monotonic_ns, Bus, EstimatedState, LoopStats, LowState, WaitOutcome};
+use tracing::{error, info, warn};
+
+#[derive(Parser)]
+#[command(about = "Kalman-filter state estimator (IMU + leg kinematics)")]
+struct Args {
+    #[command(flatten)]
+    common: CommonArgs,
+}
+
+fn main() {
+    let args = Args::parse();
+    let cfg: EstimatorConfig = match load_config(args.common.config.as_deref(), args.common.print_config) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("estimator: {e}");
+            std::process::exit(2);
+        }
+    };
+    if args.common.print_config {
+        return;
+    }
+    let ctx = init("estimator", &args.common);
+    if let Err(e) = run(&ctx.prefix, &cfg, args.common.poll) {
+        error!("{e}");
+        std::process::exit(1);
+    }
+}
+
+fn run(prefix: &str, cfg: &EstimatorConfig, poll: bool) -> Result<(), Box<dyn std::error::Error>> {
+    let mut est = Estimator::new(cfg)?;
+    let bus = Bus::new(prefix, "estimator")?;
+    let mut input = bus.subscriber::<LowState>(16)?;
+    let mut output = bus.publisher::<EstimatedState>()?;
+    let mut stats_pub = bus.publisher::<LoopStats>()?;
+    let stale_after = Duration::from_secs_f64(cfg.process.stale_timeout_ms * 1e-3);
+    let predict_period = Duration::from_secs_f64(cfg.process.predict_period_ms * 1e-3);
+    let mut jitter = JitterWindow::new(4096, 500.0);
+    let mut invalid_log = RateLimiter::new(Duration::from_secs(1));
+    let mut last_input = Instant::now();
+    let mut last_predict = Instant::now();
+    let mut stale = false;
+    let mut last_stats = Instant::now();
+    let (mut reported_lost, mut reported_invalid) = (0, 0);
+    info!(prefix, "estimator running");
+    while !shutdown_requested() {
+        if stale {
+            // While stale, pace predictions with a plain sleep (a listener's timed wait can
+            // oversleep by several ms) and poll for the input's return.
+            std::thread::sleep(predict_period.saturating_sub(last_predict.elapsed()).min(predict_period));
+        } else if !poll && input.wait(stale_after)? == WaitOutcome::Interrupted {
+            continue;
+        }
+        let mut got = false;
+        loop {
+            let sample = input.receive_with(|e| {
+                if let Some(n) = invalid_log.check() {
+                    warn!(error = %e, suppressed = n, "rejected LowState");
+                }
+            })?;
+            let Some(ls) = sample else { break };
+            let woke = monotonic_ns();
+            output.publish_with(|out| est.update(&ls, out))?;
+            jitter.record((monotonic_ns() - woke) as f64 / 1e3);
+            got = true;
+        }
+        if got {
+            if stale {
+                info!(after_ms = last_input.elapsed().as_secs_f64() * 1e3, "LowState is back");
+                stale = false;
+            }
+            last_input = Instant::now();
+        } else if last_input.elapsed() > stale_after {
+            if !stale {
+                warn!(silence_ms = last_input.elapsed().as_secs_f64() * 1e3, "LowState stale: publishing predictions flagged stale-input");
+                stale = true;
+                last_predict = Instant::now();
+            }
+            let dt = last_predict.elapsed().as_secs_f64();
+            if dt >= predict_period.as_secs_f64() && est.has_input() {
+                output.publish_with(|out| {
+                    est.predict_only(dt, out);
+                })?;
+                last_predict = Instant::now();
+            }
+        }
+        if last_stats.elapsed() > Duration::from_secs(1) {
+            let s = input.stats();
+            stats_pub.publish_with(|l| {
+                l.set_process_name("estimator");
+                jitter.flush_into(l);
+                l.dropped_inputs = s.lost - reported_lost;
+                l.invalid_inputs = s.invalid - reported_invalid;
+                l.state_code = stale as u32;
+            })?;
+            reported_lost = s.lost;
+            reported_invalid = s.invalid;
+            last_stats = Instant::now();
+        }
+    }
+    let s = input.stats();
+    info!(received = s.received, lost = s.lost, invalid = s.invalid, "estimator stopping");
+    println!("HILQR_SUMMARY {{\"received\":{},\"lost\":{},\"invalid\":{}}}", s.received, s.lost, s.invalid);
+    Ok(())
+}
