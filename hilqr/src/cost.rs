@@ -46,6 +46,32 @@ pub trait Cost<M, const NX: usize, const NDX: usize, const NU: usize> {
     fn terminal(&self, x: &State<NX>) -> f64;
     /// Expansion of J_N.
     fn terminal_expansion(&self, x: &State<NX>, out: &mut StateExpansion<NDX>);
+    /// J(x_k, u_k) for a trajectory in `mode` after `transitions` events at knot k. The solver
+    /// always calls this form; a cost whose reference depends on the hybrid mode (the hybrid
+    /// cost update of IV-A, [`crate::mpc::TrackingCost`]) overrides it. Default: [`Cost::running`].
+    fn running_in_mode(&self, k: usize, x: &State<NX>, u: &Input<NU>, _mode: M, _transitions: usize) -> f64 {
+        self.running(k, x, u)
+    }
+    /// Mode-aware expansion (see [`Cost::running_in_mode`]). Default: [`Cost::running_expansion`].
+    fn running_expansion_in_mode(
+        &self,
+        k: usize,
+        x: &State<NX>,
+        u: &Input<NU>,
+        _mode: M,
+        _transitions: usize,
+        out: &mut RunningExpansion<NDX, NU>,
+    ) {
+        self.running_expansion(k, x, u, out)
+    }
+    /// Mode-aware terminal cost. Default: [`Cost::terminal`].
+    fn terminal_in_mode(&self, x: &State<NX>, _mode: M, _transitions: usize) -> f64 {
+        self.terminal(x)
+    }
+    /// Mode-aware terminal expansion. Default: [`Cost::terminal_expansion`].
+    fn terminal_expansion_in_mode(&self, x: &State<NX>, _mode: M, _transitions: usize, out: &mut StateExpansion<NDX>) {
+        self.terminal_expansion(x, out)
+    }
     /// Whether any transition cost is present (lets the solver skip that work).
     fn has_transition_cost(&self) -> bool {
         false

@@ -11,7 +11,12 @@
 //! * [`solver`] — Hybrid iLQR: hybrid backward pass (eq. 29-33, Ξ or D_xR), both step
 //!   linearisations, reference extensions (III-D), LM regularisation, backtracking line search,
 //!   a [`SolveStatus`] instead of errors, per-iteration history;
-//! * [`cost`] — objectives (running, terminal, transition costs of eq. 25);
+//! * [`cost`] — objectives (running, terminal, transition costs of eq. 25), with mode-aware
+//!   forms for the hybrid cost update;
+//! * [`rollout`] — the batch-rollout interface the line search uses (closed-loop policies,
+//!   substeps, preallocated buffers, a thread pool passed in) and its event-driven default;
+//! * [`mpc`] — HiLQR MPC (Sec. IV): tracking cost eq. 34-35, hybrid cost update, warm starts
+//!   by rotating buffers, the reference's gain schedule, parallel line search, budgets;
 //! * [`systems`] — the paper's examples: bouncing ball (V-A), spring-damper ball (V-B), curved
 //!   surface (V-C), perching quadcopter on a state manifold with θ on the circle (V-D);
 //! * [`conformance`] — the generic finite-difference test suite every system passes.
@@ -40,6 +45,8 @@ pub mod conformance;
 pub mod cost;
 pub mod dual;
 pub mod integrator;
+pub mod mpc;
+pub mod rollout;
 pub mod saltation;
 pub mod solver;
 pub mod system;
@@ -49,6 +56,7 @@ pub mod trajectory;
 pub use cost::{Cost, InputEffortCost};
 pub use integrator::{Event, IntegrateError, IntegratorSettings, StepMethod};
 pub use saltation::TransitionLinearization;
-pub use solver::{ExtensionRule, SolveReport, SolveStatus, Solver, SolverError, SolverSettings, StepLinearization};
+pub use solver::{ExtensionRule, LineSearchMode, LineSearchSelection, SolveReport, SolveStatus, Solver, SolverError, SolverSettings, StepLinearization};
+pub use rollout::{BatchRollout, EventDrivenRollout};
 pub use system::HybridSystem;
 pub use trajectory::Trajectory;

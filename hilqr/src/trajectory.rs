@@ -55,6 +55,46 @@ impl<M: Copy, const NX: usize, const NU: usize> Trajectory<M, NX, NU> {
     pub fn all_events(&self) -> impl Iterator<Item = (usize, &Event<M, NX>)> {
         self.events.iter().enumerate().flat_map(|(k, ev)| ev.iter().map(move |e| (k, e)))
     }
+    /// Recomputes `transitions_before` from the per-step event lists.
+    pub fn recount_transitions(&mut self) {
+        let mut count = 0;
+        for k in 0..self.horizon() {
+            self.transitions_before[k] = count;
+            count += self.events[k].len();
+        }
+        let n = self.horizon();
+        self.transitions_before[n] = count;
+    }
+
+    /// Receding-horizon shift by `k` knots (Crocoddyl's `circularAppend`): knot j takes the
+    /// data of knot j + k, t₀ advances by k·Δ, the buffers are rotated in place (no
+    /// allocation). The `k` freed tail knots hold the last valid knot (state, mode, input),
+    /// with no events; callers usually overwrite them. `k ≥ N` keeps only the final knot.
+    pub fn shift(&mut self, k: usize) {
+        let n = self.horizon();
+        let k = k.min(n);
+        if k == 0 {
+            return;
+        }
+        self.xs.rotate_left(k);
+        self.modes.rotate_left(k);
+        self.us.rotate_left(k);
+        self.events.rotate_left(k);
+        let (x_last, m_last) = (self.xs[n - k], self.modes[n - k]);
+        for j in n - k + 1..=n {
+            self.xs[j] = x_last;
+            self.modes[j] = m_last;
+        }
+        let u_last = if n > k { self.us[n - k - 1] } else { self.us[n - 1] };
+        for j in n - k..n {
+            self.us[j] = u_last;
+            self.events[j].clear();
+        }
+        self.t0 += k as f64 * self.dt;
+        self.recount_transitions();
+        self.cost = f64::INFINITY;
+    }
+
     /// The mode sequence (mode of every hybrid segment), e.g. [Falling, Rising, Falling].
     pub fn mode_sequence(&self) -> Vec<M> {
         let mut seq = vec![self.modes[0]];

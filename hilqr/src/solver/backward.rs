@@ -32,6 +32,30 @@ impl<const NDX: usize, const NU: usize> Gains<NDX, NU> {
     pub fn new(n: usize) -> Self {
         Self { K: vec![SMatrix::zeros(); n], k: vec![Input::zeros(); n] }
     }
+    /// Number of knots.
+    pub fn len(&self) -> usize {
+        self.k.len()
+    }
+    /// True when sized for zero knots.
+    pub fn is_empty(&self) -> bool {
+        self.k.is_empty()
+    }
+    /// Receding-horizon shift by `m` knots, in place; the freed tail holds the last gains.
+    pub fn shift(&mut self, m: usize) {
+        let n = self.len();
+        let m = m.min(n);
+        if m == 0 || n == 0 {
+            return;
+        }
+        self.K.rotate_left(m);
+        self.k.rotate_left(m);
+        let keep = n.saturating_sub(m + 1);
+        let (kk, kf) = (self.K[keep], self.k[keep]);
+        for j in n - m..n {
+            self.K[j] = kk;
+            self.k[j] = kf;
+        }
+    }
 }
 
 /// Totals of one backward pass.
@@ -75,7 +99,7 @@ where
 {
     let n = r.horizon();
     let mut term = StateExpansion { vx: Tangent::<NDX>::zeros(), vxx: TangentMatrix::<NDX>::zeros() };
-    cost.terminal_expansion(&r.xs[n], &mut term);
+    cost.terminal_expansion_in_mode(&r.xs[n], r.modes[n], r.transitions_before[n], &mut term);
     let mut vx = term.vx;
     let mut vxx = term.vxx;
     let mut l = RunningExpansion::<NDX, NU>::default();
@@ -85,7 +109,7 @@ where
     let eye_u = SMatrix::<f64, NU, NU>::identity();
     for k in (0..n).rev() {
         // 1. Action value.
-        cost.running_expansion(k, &r.xs[k], &r.us[k], &mut l);
+        cost.running_expansion_in_mode(k, &r.xs[k], &r.us[k], r.modes[k], r.transitions_before[k], &mut l);
         let (ak, bk) = (&a[k], &b[k]);
         let vxx_a = vxx * ak;
         let mut qx = l.lx + ak.transpose() * vx;

@@ -142,6 +142,48 @@ impl<M: Copy + PartialEq, const NX: usize> Extensions<M, NX> {
         }
     }
 
+    /// Computes every extension state of every segment over the whole horizon (forward
+    /// extensions up to knot N, backward ones down to knot 0), so that [`Extensions::cached_state`]
+    /// can answer without `&mut`. Used for a fixed reference that many threads read (the MPC's
+    /// target, IV-A).
+    pub fn fill<S, const NDX: usize, const NU: usize>(&mut self, sys: &S, data: &mut S::Data, integ: &IntegratorSettings, r: &Trajectory<M, NX, NU>)
+    where
+        S: HybridSystem<NX, NDX, NU, Mode = M>,
+    {
+        let n = r.horizon();
+        for j in 0..self.segments.len() {
+            let _ = self.state(sys, data, integ, r, ReferenceSource::Forward(j), n);
+            let _ = self.state(sys, data, integ, r, ReferenceSource::Backward(j), 0);
+        }
+    }
+
+    /// The reference state at knot k for a source from the caches only (after
+    /// [`Extensions::fill`]); an extension state that was never computed falls back to the
+    /// segment's end (forward) or start (backward) state.
+    pub fn cached_state<const NU: usize>(&self, r: &Trajectory<M, NX, NU>, src: ReferenceSource, k: usize) -> State<NX> {
+        let n = r.horizon();
+        match src {
+            ReferenceSource::Knot => r.xs[k.min(n)],
+            ReferenceSource::Terminal => r.xs[n],
+            ReferenceSource::Forward(j) => {
+                let seg = &self.segments[j];
+                match seg.end_step {
+                    None => r.xs[k.min(n)],
+                    Some(e) if k <= e => seg.x_end,
+                    Some(e) => self.forward[j].get(k - e - 1).copied().unwrap_or(seg.x_end),
+                }
+            }
+            ReferenceSource::Backward(j) => {
+                let seg = &self.segments[j];
+                match seg.start_step {
+                    None => r.xs[k.min(n)],
+                    Some(s) if k > s => seg.x_start,
+                    Some(s) => self.backward[j].get(s - k).copied().unwrap_or(seg.x_start),
+                }
+            }
+        }
+    }
+
     /// The reference state at knot k for a source, computing and caching extension states.
     pub fn state<S, const NDX: usize, const NU: usize>(
         &mut self,

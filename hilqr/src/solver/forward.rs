@@ -44,7 +44,7 @@ where
         let x_ref = ext.state(sys, data, integ, r, src, k);
         let u = r.us[g] + gains.k[g] * alpha + gains.K[g] * sys.difference(&x_ref, &x);
         cand.us[k] = u;
-        total += cost.running(k, &x, &u);
+        total += cost.running_in_mode(k, &x, &u, mode, count);
         let tk = r.time(k);
         cand.events[k].clear();
         let (x1, m1) = step(sys, data, integ, mode, tk, &x, &u, r.dt, &mut cand.events[k])?;
@@ -60,7 +60,7 @@ where
     cand.xs[n] = x;
     cand.modes[n] = mode;
     cand.transitions_before[n] = count;
-    total += cost.terminal(&x);
+    total += cost.terminal_in_mode(&x, mode, count);
     cand.cost = total;
     Ok(total)
 }
@@ -92,7 +92,7 @@ where
         traj.transitions_before[k] = count;
         let u = policy(k, &x, mode);
         traj.us[k] = u;
-        total += cost.running(k, &x, &u);
+        total += cost.running_in_mode(k, &x, &u, mode, count);
         let tk = traj.time(k);
         let dt = traj.dt;
         traj.events[k].clear();
@@ -109,7 +109,31 @@ where
     traj.xs[n] = x;
     traj.modes[n] = mode;
     traj.transitions_before[n] = count;
-    total += cost.terminal(&x);
+    total += cost.terminal_in_mode(&x, mode, count);
     traj.cost = total;
     Ok(total)
+}
+
+/// The cost J of a rolled-out trajectory, summed in the order of the forward pass (running
+/// cost of knot k, then the transition costs of step k, then the terminal cost), so that a
+/// batch rollout scored afterwards gives the same bits as the incremental sum. Writes
+/// `traj.cost` and returns it.
+pub fn trajectory_cost<M: Copy, C, const NX: usize, const NDX: usize, const NU: usize>(cost: &C, traj: &mut Trajectory<M, NX, NU>) -> f64
+where
+    C: Cost<M, NX, NDX, NU>,
+{
+    let n = traj.horizon();
+    let with_transition_cost = cost.has_transition_cost();
+    let mut total = 0.0;
+    for k in 0..n {
+        total += cost.running_in_mode(k, &traj.xs[k], &traj.us[k], traj.modes[k], traj.transitions_before[k]);
+        if with_transition_cost {
+            for e in &traj.events[k] {
+                total += cost.transition(e.from, e.to, e.t, &e.x_minus);
+            }
+        }
+    }
+    total += cost.terminal_in_mode(&traj.xs[n], traj.modes[n], traj.transitions_before[n]);
+    traj.cost = total;
+    total
 }

@@ -29,22 +29,75 @@ pub enum ExtensionRule {
     ByMode,
 }
 
-/// Backtracking line search on the ratio of actual to expected reduction.
+/// How the step sizes of one iteration are tried.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum LineSearchMode {
+    /// Serial backtracking: α = α₀, α₀·f, α₀·f², … one rollout at a time, stopping at the first
+    /// accepted α (the Sec. V setting). Default.
+    Backtracking,
+    /// Parallel line search (IV-B): all candidates (the `max_tries` step sizes, α = 0 and the
+    /// MPC reference with its gains) rolled out at once through the
+    /// [`crate::rollout::BatchRollout`] engine on the solver's thread pool; the
+    /// [`LineSearchSelection`] picks the winner. Results do not depend on the thread count.
+    Parallel,
+}
+
+/// Which accepted candidate of a parallel line search wins.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum LineSearchSelection {
+    /// The lowest cost among the accepted candidates; ties go to the earliest candidate.
+    /// Default.
+    BestAccepted,
+    /// The earliest accepted candidate: exactly what serial backtracking returns over the same
+    /// step sizes.
+    FirstAccepted,
+}
+
+/// Line search on the ratio of actual to expected reduction.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct LineSearchSettings {
     /// First step size. Default 1.
     pub alpha_init: f64,
     /// Factor between tries. Default 0.5.
     pub alpha_factor: f64,
-    /// Number of tries before giving up on this regularisation. Default 12.
+    /// Number of step sizes α₀·fⁱ tried (serially, or as one parallel batch) before giving up
+    /// on this regularisation. Default 12.
     pub max_tries: usize,
     /// Accept when actual / expected reduction ≥ this. Default 0.1 (as the authors' code).
+    /// α = 0 and the reference candidate have no expected reduction: they are accepted when
+    /// they lower the cost at all.
     pub accept_ratio: f64,
+    /// Serial backtracking (default) or the parallel batch.
+    pub mode: LineSearchMode,
+    /// Winner of a parallel batch. Default [`LineSearchSelection::BestAccepted`].
+    pub selection: LineSearchSelection,
+    /// Parallel mode: add α = 0 (the iterate's own feedback policy) to the batch. Default true.
+    pub include_zero_step: bool,
+    /// Parallel mode: add the MPC reference with its precomputed gains when the solver has one
+    /// ([`crate::Solver::reference_candidate_mut`]). Default true.
+    pub include_reference: bool,
 }
 
 impl Default for LineSearchSettings {
     fn default() -> Self {
-        Self { alpha_init: 1.0, alpha_factor: 0.5, max_tries: 12, accept_ratio: 0.1 }
+        Self {
+            alpha_init: 1.0,
+            alpha_factor: 0.5,
+            max_tries: 12,
+            accept_ratio: 0.1,
+            mode: LineSearchMode::Backtracking,
+            selection: LineSearchSelection::BestAccepted,
+            include_zero_step: true,
+            include_reference: true,
+        }
+    }
+}
+
+impl LineSearchSettings {
+    /// The parallel line search (IV-B) with `step_sizes` step sizes α = 1, ½, ¼, … plus α = 0
+    /// and the reference.
+    pub fn parallel(step_sizes: usize) -> Self {
+        Self { max_tries: step_sizes, mode: LineSearchMode::Parallel, ..Self::default() }
     }
 }
 
@@ -83,8 +136,14 @@ pub struct SolverSettings {
     pub convergence_tol: f64,
     /// Iteration cap. Default 200.
     pub max_iterations: usize,
-    /// Wall-clock budget per solve (`None`: unlimited).
+    /// Wall-clock budget per solve (`None`: unlimited). Checked before every iteration and
+    /// between backtracking tries; the solve then ends with its best iterate
+    /// ([`crate::SolveStatus::TimeBudget`]). The MPC sets 0.25 s (IV-D).
     pub time_budget: Option<Duration>,
+    /// Substeps per knot of the line-search rollouts (the policy is re-evaluated at every
+    /// substep; see [`crate::rollout::RolloutSpec`]). Default 1, which the backward pass's
+    /// one-input-per-knot model matches exactly.
+    pub substeps: usize,
     /// Line search.
     pub line_search: LineSearchSettings,
     /// Regularisation.
@@ -104,6 +163,7 @@ impl Default for SolverSettings {
             convergence_tol: 1e-3,
             max_iterations: 200,
             time_budget: None,
+            substeps: 1,
             line_search: LineSearchSettings::default(),
             regularization: RegularizationSettings::default(),
             max_segments: 64,

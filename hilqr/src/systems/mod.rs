@@ -9,3 +9,4 @@ pub mod curved_surface;
 pub use curved_surface::{CurvedSurface, SurfaceMode};
 pub mod quadcopter;
 pub use quadcopter::{QuadMode, Quadcopter};
+pub mod ball_mpc;

@@ -1,0 +1,141 @@
+//! The line search over closed-loop rollouts (eq. 18-21, IV-B).
+//!
+//! Every candidate is a policy û = u + α·u_ff + K (x̂ ⊖ x) rolled out by the solver's
+//! [`BatchRollout`] engine and scored by the cost afterwards. Acceptance is the same for both
+//! modes: for α > 0 the actual reduction must be at least `accept_ratio` times the expected
+//! δJ(α) (eq. 21 with the α²/2 erratum); α = 0 and the reference candidate have no expected
+//! reduction and are accepted when they lower the cost at all.
+//!
+//! * **Backtracking** (serial): α = α₀, α₀·f, … one at a time, stop at the first accepted;
+//!   the time budget and cancellation are checked between tries.
+//! * **Parallel**: one batch of all candidates — the `max_tries` step sizes, α = 0 and the MPC
+//!   reference with its precomputed gains — on the solver's thread pool; the winner is the
+//!   best (or, selectably, the first) accepted candidate, ties going to the earlier one. Since
+//!   each rollout depends only on its own slot, the outcome is bit-identical for any number
+//!   of threads, and `FirstAccepted` over the same step sizes returns exactly what
+//!   backtracking returns.
+
+use super::backward::ExpectedReduction;
+use super::forward::trajectory_cost;
+use super::settings::LineSearchSelection;
+use super::{Solver, SolveStatus};
+use crate::cost::Cost;
+use crate::rollout::{BatchRollout, Candidate, LinearPolicy, RolloutSpec};
+use crate::system::HybridSystem;
+use std::time::Instant;
+
+/// What one line search decided.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum LineSearchOutcome {
+    /// The rollout in `slot` (of candidate `candidate`) is the new iterate.
+    Accepted {
+        /// Slot holding the winner.
+        slot: usize,
+        /// The winner.
+        candidate: Candidate,
+    },
+    /// No candidate was accepted.
+    Rejected,
+    /// The budget ran out or the solve was cancelled between serial tries.
+    Interrupted(SolveStatus),
+}
+
+/// The acceptance test shared by both modes.
+pub fn accepts(reference_cost: f64, cost: f64, expected: f64, accept_ratio: f64) -> bool {
+    let actual = reference_cost - cost;
+    cost.is_finite() && if expected > 0.0 { actual / expected >= accept_ratio } else { actual > 0.0 }
+}
+
+impl<S, C, const NX: usize, const NDX: usize, const NU: usize, R> Solver<S, C, NX, NDX, NU, R>
+where
+    S: HybridSystem<NX, NDX, NU> + Sync,
+    C: Cost<S::Mode, NX, NDX, NU>,
+    R: BatchRollout<S::Mode, NX, NDX, NU>,
+{
+    /// Serial backtracking on α through [`BatchRollout::rollout`], into slot 0.
+    pub(super) fn line_search_backtracking(&mut self, red: &ExpectedReduction, start: Instant) -> LineSearchOutcome {
+        let st = self.settings;
+        let ls = st.line_search;
+        self.generation += 1;
+        let tag = 2 * self.generation;
+        let spec = RolloutSpec { t0: self.reference.traj.t0, dt: self.reference.traj.dt, substeps: st.substeps.max(1), x0: self.x0, mode0: self.mode0 };
+        let mut alpha = ls.alpha_init;
+        for _ in 0..ls.max_tries {
+            if let Some(status) = self.interruption(start) {
+                return LineSearchOutcome::Interrupted(status);
+            }
+            let policy = LinearPolicy {
+                system: &self.system,
+                integrator: &st.integrator,
+                rule: st.extension,
+                traj: &self.reference.traj,
+                gains: &self.gains,
+                alpha,
+                tag,
+            };
+            let slot = &mut self.slots[0];
+            slot.status = self.rollout.rollout(&spec, &policy, &mut slot.policy_scratch, &mut slot.workspace, &mut slot.buffer);
+            if slot.status.is_ok() {
+                let c = trajectory_cost(&self.cost, &mut slot.buffer.traj);
+                if accepts(self.reference.traj.cost, c, -red.at(alpha), ls.accept_ratio) {
+                    return LineSearchOutcome::Accepted { slot: 0, candidate: Candidate::Step(alpha) };
+                }
+            }
+            alpha *= ls.alpha_factor;
+        }
+        LineSearchOutcome::Rejected
+    }
+
+    /// Fills the candidate list of a parallel line search, in tie-break order: the step sizes
+    /// α₀·fⁱ (largest first), then α = 0, then the reference.
+    pub(super) fn build_candidates(&mut self) {
+        let ls = self.settings.line_search;
+        self.candidates.clear();
+        let mut alpha = ls.alpha_init;
+        for _ in 0..ls.max_tries {
+            self.candidates.push(Candidate::Step(alpha));
+            alpha *= ls.alpha_factor;
+        }
+        if ls.include_zero_step {
+            self.candidates.push(Candidate::Step(0.0));
+        }
+        if ls.include_reference && self.reference_candidate.enabled {
+            self.candidates.push(Candidate::Reference);
+        }
+    }
+
+    /// One parallel batch through [`BatchRollout::rollout_batch`], then the selection.
+    pub(super) fn line_search_parallel(&mut self, red: &ExpectedReduction) -> LineSearchOutcome {
+        let ls = self.settings.line_search;
+        self.build_candidates();
+        self.ensure_slots(self.candidates.len());
+        self.rollout_candidates();
+        let mut best: Option<(usize, f64)> = None;
+        for i in 0..self.candidates.len() {
+            let slot = &mut self.slots[i];
+            if slot.status.is_err() {
+                continue;
+            }
+            let c = trajectory_cost(&self.cost, &mut slot.buffer.traj);
+            let expected = match self.candidates[i] {
+                Candidate::Step(a) => -red.at(a),
+                Candidate::Reference => 0.0,
+            };
+            if accepts(self.reference.traj.cost, c, expected, ls.accept_ratio) && best.is_none_or(|(_, b)| c < b) {
+                best = Some((i, c));
+                if ls.selection == LineSearchSelection::FirstAccepted {
+                    break;
+                }
+            }
+        }
+        match best {
+            Some((slot, _)) => LineSearchOutcome::Accepted { slot, candidate: self.candidates[slot] },
+            None => LineSearchOutcome::Rejected,
+        }
+    }
+
+    /// The candidates of the last parallel line search or warm start, in order.
+    pub fn last_candidates(&self) -> &[Candidate] {
+        &self.candidates
+    }
+}
