@@ -1,0 +1,163 @@
+//! The tracking law (paper IV-D): at each estimate, find the knot by robot time, hold its u and K
+//! (zero-order hold, as the planner's rollouts do), interpolate the reference state on the
+//! manifold within a hybrid segment, and apply u = u_ref + K·(x ⊖ x_ref), then split it for the
+//! motor boards.
+//!
+//! Mode mismatch (III-D), from the plan's transition records:
+//! - **late** (the plan's event has passed, the robot is still in the pre-event contact mode):
+//!   follow the record's forward extension, with the input and gains of the pre-event segment's
+//!   boundary knot;
+//! - **early** (the robot is already in the next segment's mode): follow the backward extension of
+//!   that segment, with the input and gains of its first knot;
+//! - **no segment has the robot's mode**: hold the last knot that matched.
+
+use dynamics::Model;
+use msgs::{EstimatedState, Knot, MotorCmd, TransitionKind, TransitionRecord, Trajectory, EXTENSION_KNOTS};
+use robot::{NDX, NQ, NUM_MOTORS, NV, NX};
+
+use crate::chart::{Chart, QSdk, VSdk};
+use crate::split::split;
+use crate::stand::StandReference;
+
+/// Which part of the plan the law followed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Following {
+    /// The knot's own state (interpolated within its segment).
+    Nominal,
+    /// A late event: the forward extension of the pre-event segment.
+    ForwardExtension,
+    /// An early event: the backward extension of the next segment.
+    BackwardExtension,
+    /// No segment matches the contact mode: the last matching knot.
+    LastMatching,
+    /// The stand reference.
+    Stand,
+}
+
+/// One tick's output.
+#[derive(Debug, Clone, Copy)]
+pub struct LawOutput {
+    /// Motor commands, SDK order.
+    pub motors: [MotorCmd; NUM_MOTORS],
+    /// Active knot of the plan (None for the stand).
+    pub knot: Option<usize>,
+    /// What was followed.
+    pub following: Following,
+    /// x ⊖ x_ref.
+    pub error: [f64; NDX],
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Held {
+    q: QSdk,
+    v: VSdk,
+    knot: usize,
+    trajectory_id: u64,
+}
+
+/// The tracking law with its scratch (no allocation per tick).
+pub struct TrackingLaw {
+    model: Model<f64>,
+    chart: Chart,
+    last_matching: Option<Held>,
+}
+
+fn split_x(x: &[f64; NX]) -> (QSdk, VSdk) {
+    let mut q = [0.0; NQ];
+    let mut v = [0.0; NV];
+    q.copy_from_slice(&x[..NQ]);
+    v.copy_from_slice(&x[NQ..]);
+    (q, v)
+}
+
+fn post_mask(pre: u8, tr: &TransitionRecord) -> u8 {
+    match TransitionKind::from_code(tr.kind) {
+        Some(TransitionKind::Touchdown) => pre | tr.foot_mask,
+        Some(TransitionKind::Liftoff) => pre & !tr.foot_mask,
+        None => pre,
+    }
+}
+
+impl TrackingLaw {
+    /// A law over `model` (the A1).
+    pub fn new(model: Model<f64>, map: dynamics::MotorMap) -> Self {
+        let chart = Chart::new(&model, map);
+        Self { model, chart, last_matching: None }
+    }
+
+    fn apply(&mut self, q_ref: &QSdk, v_ref: &VSdk, u_ref: &[f64; NUM_MOTORS], k: &[f64], est: &EstimatedState) -> ([MotorCmd; NUM_MOTORS], [f64; NDX]) {
+        let (q, v) = est.to_qv();
+        let dx = self.chart.state_difference(&self.model, q_ref, v_ref, &q, &v);
+        let u: [f64; NUM_MOTORS] = std::array::from_fn(|i| u_ref[i] + (0..NDX).map(|j| k[i * NDX + j] * dx[j]).sum::<f64>());
+        let q_des: [f64; NUM_MOTORS] = std::array::from_fn(|i| q_ref[7 + i]);
+        let dq_des: [f64; NUM_MOTORS] = std::array::from_fn(|i| v_ref[6 + i]);
+        (split(&u, k, &dx, &q_des, &dq_des), dx)
+    }
+
+    /// Track the stand reference.
+    pub fn stand(&mut self, r: &StandReference, est: &EstimatedState) -> LawOutput {
+        let (motors, error) = self.apply(&r.q, &r.v, &r.u, &r.k, est);
+        LawOutput { motors, knot: None, following: Following::Stand, error }
+    }
+
+    /// Track `plan` at the estimate's robot time; `None` when that time is outside the plan
+    /// (not started, or expired): the caller falls back to standing.
+    pub fn track(&mut self, plan: &Trajectory, est: &EstimatedState) -> Option<LawOutput> {
+        let t = est.robot_time_ns;
+        let k = plan.knot_at(t)?;
+        let knots = plan.knots();
+        let dt = plan.knot_dt;
+        let t_rel = (t - plan.t0_robot_ns) as f64 * 1e-9;
+        let m_est = est.contact_mask;
+        let kn = &knots[k];
+        let (q_ref, v_ref, ref_knot, following) = if kn.contact_mask == m_est {
+            let in_segment = k + 1 < knots.len()
+                && knots[k + 1].contact_mask == kn.contact_mask
+                && !plan.transitions().iter().any(|tr| tr.knot_index as usize == k);
+            let (q0, v0) = (kn.q, kn.v);
+            let (q, v) = if in_segment {
+                let s = ((t_rel - k as f64 * dt) / dt).clamp(0.0, 1.0);
+                self.chart.interpolate(&self.model, &q0, &v0, &knots[k + 1].q, &knots[k + 1].v, s)
+            } else {
+                (q0, v0)
+            };
+            self.last_matching = Some(Held { q: kn.q, v: kn.v, knot: k, trajectory_id: plan.trajectory_id });
+            (q, v, k, Following::Nominal)
+        } else if let Some((q, v, j)) = self.late(plan, knots, t_rel, m_est) {
+            (q, v, j, Following::ForwardExtension)
+        } else if let Some((q, v, j)) = self.early(plan, knots, t_rel, m_est, k) {
+            (q, v, j, Following::BackwardExtension)
+        } else {
+            match self.last_matching.filter(|h| h.trajectory_id == plan.trajectory_id) {
+                Some(h) => (h.q, h.v, h.knot, Following::LastMatching),
+                None => (kn.q, kn.v, k, Following::LastMatching),
+            }
+        };
+        let r: &Knot = &knots[ref_knot];
+        let (motors, error) = self.apply(&q_ref, &v_ref, &r.u, &r.k, est);
+        Some(LawOutput { motors, knot: Some(k), following, error })
+    }
+
+    /// The most recent past event whose pre-event mode is the robot's: its forward extension.
+    fn late(&self, plan: &Trajectory, knots: &[Knot], t_rel: f64, m_est: u8) -> Option<(QSdk, VSdk, usize)> {
+        let tr = plan.transitions().iter().filter(|tr| tr.time_s <= t_rel).filter(|tr| knots[tr.knot_index as usize].contact_mask == m_est).last()?;
+        let since = t_rel - tr.time_s;
+        let e = ((since / plan.knot_dt) as usize).min(EXTENSION_KNOTS - 1);
+        let (q, v) = split_x(&tr.forward_extension[e]);
+        Some((q, v, tr.knot_index as usize))
+    }
+
+    /// The next future event whose post-event mode is the robot's: its backward extension.
+    fn early(&self, plan: &Trajectory, knots: &[Knot], t_rel: f64, m_est: u8, k: usize) -> Option<(QSdk, VSdk, usize)> {
+        let tr = plan
+            .transitions()
+            .iter()
+            .filter(|tr| tr.time_s > t_rel && tr.knot_index as usize >= k)
+            .find(|tr| post_mask(knots[tr.knot_index as usize].contact_mask, tr) == m_est)?;
+        let until = tr.time_s - t_rel;
+        let e = ((until / plan.knot_dt) as usize).min(EXTENSION_KNOTS - 1);
+        let (q, v) = split_x(&tr.backward_extension[e]);
+        let first = (tr.knot_index as usize + 1).min(knots.len() - 1);
+        Some((q, v, first))
+    }
+}
