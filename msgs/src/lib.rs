@@ -28,8 +28,9 @@
 //! - **Tangent chart of the gains**: K has 12 rows (motors, SDK order) and 36 columns, row-major.
 //!   Its columns act on the tangent vector x ⊖ x_ref = [dq (18), dv (18)], where dq is the
 //!   configuration difference of the `dynamics` crate (`difference(q_ref, q)`: Pinocchio's, i.e.
-//!   SE(3) log of T_ref⁻¹·T for the base in the base frame, plain differences for the joints) and
-//!   dv = v − v_ref. So x ⊖ x_ref is the tangent vector at x_ref that takes x_ref to x.
+//!   SE(3) log of T_ref⁻¹·T for the base in the base frame, plain differences for the joints), with
+//!   the joints in SDK order like every per-motor array (`dynamics` orders them its own way
+//!   internally; `dynamics::MotorMap` permutes), and dv = v − v_ref. So x ⊖ x_ref is the tangent vector at x_ref that takes x_ref to x.
 //! - **Control law**: u = u_ref + K · (x ⊖ x_ref); so K = −Q_uu⁻¹·Q_ux of the paper (eq. 15)
 //!   applies as published.
 //! - **Clock**: the bridge (hal or sim_bridge) is the only clock, in `robot_time_ns`. The estimator

@@ -1,0 +1,264 @@
+//! `tracker`: wakes on each `EstimatedState`, publishes `LowCmd`.
+//!
+//! What it follows, in order of precedence:
+//! 1. **Damping** (kp = 0, kd = `damping-kd`, no torque) when the estimator is silent for
+//!    `estimator-timeout-ms` of wall clock (its liveness), when the estimate is flagged
+//!    `stale input`, on an operator `Damp` or a latched `EStop`. It says so in its log.
+//! 2. **The newest valid Trajectory** while its knots cover the estimate's robot time (an invalid
+//!    one is rejected, counted and logged; the last good one stays).
+//! 3. **The stand reference** otherwise (no plan yet, plan expired, planner silent for
+//!    `planner-timeout-ms` of robot time, or an operator `Stand`), re-anchored at the robot's base
+//!    x, y and yaw each time it is entered.
+
+use std::time::{Duration, Instant};
+
+use clap::Parser;
+use msgs::process::{init, load_config, shutdown_requested, CommonArgs, JitterWindow, RateLimiter};
+use msgs::{monotonic_ns, Bus, EstimatedState, LoopStats, LowCmd, MotorCmd, OperatorCommand, OperatorMode, Trajectory, WaitOutcome, HEALTH_STALE_INPUT};
+use serde::{Deserialize, Serialize};
+use tracing::{error, info, warn};
+use tracker::{Following, StandConfig, StandPlanner, StandReference, TrackingLaw};
+
+#[derive(Parser)]
+#[command(about = "Hybrid LQR tracker: follows the planner's trajectories, falls back to standing")]
+struct Args {
+    #[command(flatten)]
+    common: CommonArgs,
+}
+
+/// Process settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, rename_all = "kebab-case", deny_unknown_fields)]
+struct ProcessConfig {
+    /// Wall-clock silence of the estimator after which the tracker damps, ms.
+    estimator_timeout_ms: f64,
+    /// Robot time past the plan's last knot after which the planner counts as silent, ms.
+    planner_timeout_ms: f64,
+    /// Damping gain while damping, N·m·s/rad.
+    damping_kd: f64,
+    /// A tick (wake to publish) longer than this counts as a deadline miss, µs.
+    deadline_us: f64,
+}
+
+impl Default for ProcessConfig {
+    fn default() -> Self {
+        Self { estimator_timeout_ms: 50.0, planner_timeout_ms: 100.0, damping_kd: 3.0, deadline_us: 500.0 }
+    }
+}
+
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, rename_all = "kebab-case", deny_unknown_fields)]
+struct TrackerConfig {
+    process: ProcessConfig,
+    stand: StandConfig,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Mode {
+    Damping = 0,
+    Stand = 1,
+    Track = 2,
+}
+
+fn damping(est: Option<&EstimatedState>, kd: f64) -> [MotorCmd; robot::NUM_MOTORS] {
+    std::array::from_fn(|i| MotorCmd {
+        q: est.map_or(0.0, |e| e.joint_q[i]),
+        dq: 0.0,
+        tau: 0.0,
+        kp: 0.0,
+        kd,
+        motor_mode: robot::wire::MODE_SERVO,
+        _pad: [0; 7],
+    })
+}
+
+fn yaw_of(q: &[f64; 4]) -> f64 {
+    let (x, y, z, w) = (q[0], q[1], q[2], q[3]);
+    (2.0 * (w * z + x * y)).atan2(1.0 - 2.0 * (y * y + z * z))
+}
+
+fn main() {
+    let args = Args::parse();
+    let cfg: TrackerConfig = match load_config(args.common.config.as_deref(), args.common.print_config) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("tracker: {e}");
+            std::process::exit(2);
+        }
+    };
+    if args.common.print_config {
+        return;
+    }
+    let ctx = init("tracker", &args.common);
+    if let Err(e) = run(&ctx.prefix, &cfg, args.common.poll) {
+        error!("{e}");
+        std::process::exit(1);
+    }
+}
+
+fn run(prefix: &str, cfg: &TrackerConfig, poll: bool) -> Result<(), Box<dyn std::error::Error>> {
+    let pc = &cfg.process;
+    info!("building the stand reference (stance linearisation + Riccati)");
+    let stand_planner = StandPlanner::new(&cfg.stand)?;
+    let model = dynamics::Model::a1()?;
+    let map = dynamics::MotorMap::new(&model)?;
+    let mut law = TrackingLaw::new(model, map);
+
+    let bus = Bus::new(prefix, "tracker")?;
+    let mut est_sub = bus.subscriber::<EstimatedState>(4)?;
+    let mut plan_sub = bus.subscriber::<Trajectory>(2)?;
+    let mut op_sub = bus.subscriber::<OperatorCommand>(8)?;
+    let mut cmd_pub = bus.publisher::<LowCmd>()?;
+    let mut stats_pub = bus.publisher::<LoopStats>()?;
+
+    let est_timeout = Duration::from_secs_f64(pc.estimator_timeout_ms * 1e-3);
+    let mut plan: Option<msgs::Received<Trajectory>> = None;
+    let mut stand: Option<StandReference> = None;
+    let mut mode = Mode::Damping;
+    let mut operator = OperatorMode::Track;
+    let mut estop = false;
+    let mut last_est_wall = Instant::now();
+    let mut last_est: Option<EstimatedState> = None;
+    let mut jitter = JitterWindow::new(4096, pc.deadline_us);
+    let mut last_stats = Instant::now();
+    let mut reject_log = RateLimiter::new(Duration::from_secs(1));
+    let (mut ticks, mut plan_ticks, mut damping_ticks) = (0u64, 0u64, 0u64);
+    let (mut reported_lost, mut reported_invalid) = (0u64, 0u64);
+    let mut silent_logged = false;
+    info!(prefix, "tracker running");
+
+    while !shutdown_requested() {
+        if !poll && est_sub.wait(Duration::from_millis(10))? == WaitOutcome::Interrupted {
+            continue;
+        }
+        // Operator commands and the newest plan (switched between ticks, never inside one).
+        while let Some(op) = op_sub.receive()? {
+            match op.mode() {
+                Some(OperatorMode::EStop) => {
+                    estop = true;
+                    warn!("operator e-stop: damping (latched until Reset)");
+                }
+                Some(OperatorMode::Reset) => {
+                    estop = false;
+                    operator = OperatorMode::Damp;
+                    info!("operator reset: damping until told otherwise");
+                }
+                Some(m) => {
+                    operator = m;
+                    info!(mode = ?m, "operator command");
+                }
+                None => {}
+            }
+        }
+        if let Some(p) = plan_sub.latest_with(|e| {
+            if let Some(n) = reject_log.check() {
+                warn!(error = %e, suppressed = n, "rejected Trajectory; keeping the last good one");
+            }
+        })? {
+            plan = Some(p);
+        }
+
+        let Some(est) = est_sub.latest_with(|e| {
+            if let Some(n) = reject_log.check() {
+                warn!(error = %e, suppressed = n, "rejected EstimatedState");
+            }
+        })?
+        else {
+            if last_est_wall.elapsed() > est_timeout {
+                if !silent_logged {
+                    warn!(silence_ms = last_est_wall.elapsed().as_secs_f64() * 1e3, "estimator silent: damping");
+                    silent_logged = true;
+                }
+                mode = Mode::Damping;
+                stand = None;
+                let kd = pc.damping_kd;
+                cmd_pub.publish_with(|c| {
+                    c.motors = damping(last_est.as_ref(), kd);
+                    c.estimated_state_seq = last_est.as_ref().map_or(0, |e| e.header.seq);
+                    c.robot_time_ns = last_est.as_ref().map_or(0, |e| e.robot_time_ns);
+                })?;
+            }
+            continue;
+        };
+        let woke = monotonic_ns();
+        if silent_logged {
+            info!("estimator back");
+            silent_logged = false;
+        }
+        last_est_wall = Instant::now();
+        let e: &EstimatedState = &est;
+
+        let want_damping = estop || operator == OperatorMode::Damp || e.has_health(HEALTH_STALE_INPUT);
+        let plan_live = plan.as_ref().is_some_and(|p| e.robot_time_ns < p.end_robot_ns() + (pc.planner_timeout_ms * 1e6) as u64);
+        let mut out = None;
+        let mut traj_id = 0;
+        let new_mode = if want_damping {
+            Mode::Damping
+        } else if operator == OperatorMode::Track && plan_live {
+            let p = plan.as_ref().expect("live plan");
+            out = law.track(p, e);
+            traj_id = p.trajectory_id;
+            if out.is_some() { Mode::Track } else { Mode::Stand }
+        } else {
+            Mode::Stand
+        };
+        if new_mode != mode {
+            info!(from = ?mode, to = ?new_mode, "mode change");
+            if new_mode == Mode::Stand || stand.is_none() {
+                let r = stand_planner.anchored(e.base_position[0], e.base_position[1], yaw_of(&e.base_orientation_xyzw));
+                stand = Some(r);
+            }
+            mode = new_mode;
+        }
+        let motors = match mode {
+            Mode::Damping => {
+                damping_ticks += 1;
+                damping(Some(e), pc.damping_kd)
+            }
+            Mode::Track => {
+                plan_ticks += 1;
+                out.expect("tracked").motors
+            }
+            Mode::Stand => {
+                traj_id = 0;
+                let r = stand.get_or_insert_with(|| stand_planner.anchored(e.base_position[0], e.base_position[1], yaw_of(&e.base_orientation_xyzw)));
+                let o = law.stand(r, e);
+                debug_assert_eq!(o.following, Following::Stand);
+                o.motors
+            }
+        };
+        let (seq, t) = (e.header.seq, e.robot_time_ns);
+        cmd_pub.publish_with(|c| {
+            c.motors = motors;
+            c.estimated_state_seq = seq;
+            c.robot_time_ns = t;
+            c.trajectory_id = traj_id;
+        })?;
+        jitter.record((monotonic_ns() - woke) as f64 / 1e3);
+        ticks += 1;
+        last_est = Some(*e);
+        drop(est);
+
+        if last_stats.elapsed() > Duration::from_secs(1) {
+            let s = est_sub.stats();
+            let ps = plan_sub.stats();
+            stats_pub.publish_with(|l| {
+                l.set_process_name("tracker");
+                jitter.flush_into(l);
+                l.dropped_inputs = s.lost - reported_lost;
+                l.invalid_inputs = s.invalid + ps.invalid - reported_invalid;
+                l.state_code = mode as u32;
+            })?;
+            reported_lost = s.lost;
+            reported_invalid = s.invalid + ps.invalid;
+            last_stats = Instant::now();
+        }
+    }
+    let (p50, p99, max) = jitter.percentiles();
+    info!(ticks, plan_ticks, damping_ticks, "tracker stopping");
+    println!(
+        "HILQR_SUMMARY {{\"ticks\":{ticks},\"plan_ticks\":{plan_ticks},\"damping_ticks\":{damping_ticks},\"invalid_trajectories\":{},\"tick_p50_us\":{p50:.1},\"tick_p99_us\":{p99:.1},\"tick_max_us\":{max:.1}}}",
+        plan_sub.stats().invalid
+    );
+    Ok(())
+}
