@@ -1,0 +1,241 @@
+//! The bridge's loops on the bus: real time and lock-step.
+//!
+//! Both publish, per tick, a LowState, a GroundTruth and the tick's ScenarioEvents, and a
+//! LoopStats every `stats-period-ms`. LowCmds are drained every tick: `msgs::Validate` rejects
+//! NaN/negative gains at the subscriber, the bridge rejects what the motor board could not take
+//! (gains or torque beyond the wire range, unknown modes); both are counted in
+//! `LoopStats.invalid_inputs`.
+//!
+//! - **Real time**: one tick per period, robot time locked to the wall clock (ticks that fell
+//!   due during a stall run back to back, see [`crate::pacer`]). The joints are damped once no
+//!   valid LowCmd arrived for `command-timeout-ms` (like the A1's boards).
+//! - **Lock-step**: after publishing tick k the bridge waits for a valid LowCmd whose
+//!   `robot_time_ns` answers it. A wall-clock liveness watchdog (`liveness-timeout-ms` since the
+//!   last valid LowCmd) fires if the controller falls silent: the simulation then advances in
+//!   real time with damping until valid commands return.
+
+use std::time::{Duration, Instant};
+
+use msgs::process::{shutdown_requested, JitterWindow, RateLimiter};
+use msgs::{Bus, BusError, GroundTruth, LoopStats, LowCmd, LowState, ScenarioEvent, TopicPublisher, TopicSubscriber};
+use tracing::{info, warn};
+
+use crate::bridge::{Bridge, DriveState};
+use crate::config::{BridgeConfig, ClockMode};
+use crate::pacer::Pacer;
+
+/// Most ticks run back to back after a late wake-up (real-time clock).
+const MAX_BURST: u64 = 20;
+
+/// What a run did.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+pub struct RunSummary {
+    /// Ticks published.
+    pub ticks: u64,
+    /// Robot time at the end, s.
+    pub robot_time_s: f64,
+    /// Valid commands applied.
+    pub commands: u64,
+    /// Commands rejected (by validation or by the board rules).
+    pub invalid_commands: u64,
+    /// Ticks run with damping.
+    pub damping_ticks: u64,
+    /// Real-time ticks given up because the simulation fell too far behind the wall clock.
+    pub slipped_ticks: u64,
+    /// `Some(success)` if the scenario ended.
+    pub success: Option<bool>,
+}
+
+struct Ports {
+    low_state: TopicPublisher<LowState>,
+    ground_truth: TopicPublisher<GroundTruth>,
+    events: TopicPublisher<ScenarioEvent>,
+    stats: TopicPublisher<LoopStats>,
+    low_cmd: TopicSubscriber<LowCmd>,
+}
+
+/// Runs the bridge on `bus` until shutdown, or the scenario's end if `exit-on-end`.
+pub fn run(bus: &Bus, config: &BridgeConfig, bridge: &mut Bridge) -> Result<RunSummary, BusError> {
+    let mut ports = Ports {
+        low_state: bus.publisher::<LowState>()?,
+        ground_truth: bus.publisher::<GroundTruth>()?,
+        events: bus.publisher::<ScenarioEvent>()?,
+        stats: bus.publisher::<LoopStats>()?,
+        low_cmd: bus.subscriber::<LowCmd>(64)?,
+    };
+    let mut lp = LoopState::new(config);
+    info!(clock = ?config.clock, rate_hz = config.rate_hz, "sim_bridge running");
+    let period = Duration::from_secs_f64(1.0 / config.rate_hz);
+    let mut pacer = Pacer::new(period.as_nanos() as u64, MAX_BURST);
+    let liveness = Duration::from_secs_f64(config.liveness_timeout_ms * 1e-3);
+    let command_timeout = Duration::from_secs_f64(config.command_timeout_ms * 1e-3);
+    let mut paced = false;
+    'run: while !shutdown_requested() {
+        // How many ticks to run now, and whether damped.
+        let (ticks, damp) = match config.clock {
+            ClockMode::RealTime => {
+                let (due, late) = pacer.wait();
+                lp.jitter.record(late as f64 * 1e-3);
+                drain(&mut ports, bridge, &mut lp)?;
+                (due, bridge.commands_stale(Instant::now(), command_timeout))
+            }
+            ClockMode::LockStep => {
+                let answered_at = bridge.robot_time_ns();
+                let started = Instant::now();
+                loop {
+                    drain(&mut ports, bridge, &mut lp)?;
+                    let now = Instant::now();
+                    if bridge.commands_stale(now, liveness) {
+                        // Watchdog: advance in real time, damped.
+                        if !paced {
+                            pacer.restart();
+                            paced = true;
+                        }
+                        let (due, late) = pacer.wait();
+                        lp.jitter.record(late as f64 * 1e-3);
+                        break (due, true);
+                    }
+                    if bridge.last_answered_ns().is_some_and(|t| t >= answered_at) {
+                        paced = false;
+                        lp.jitter.record(now.duration_since(started).as_secs_f64() * 1e6);
+                        break (1, false);
+                    }
+                    if shutdown_requested() {
+                        break 'run;
+                    }
+                    let _ = ports.low_cmd.wait(Duration::from_millis(1))?;
+                }
+            }
+        };
+        for _ in 0..ticks {
+            if let Err(e) = bridge.tick(damp) {
+                warn!(error = %e, "simulation step refused; stopping");
+                break 'run;
+            }
+            publish_tick(&mut ports, bridge, &mut lp, damp)?;
+            if bridge.ended().is_some() && config.exit_on_end {
+                break 'run;
+            }
+        }
+    }
+    lp.slipped = pacer.slipped();
+    publish_stats(&mut ports, bridge, &mut lp, true)?;
+    Ok(RunSummary {
+        ticks: lp.ticks,
+        robot_time_s: bridge.robot_time_ns() as f64 * 1e-9,
+        commands: bridge.accepted(),
+        invalid_commands: lp.invalid_total(bridge, &ports),
+        damping_ticks: lp.damping_ticks,
+        slipped_ticks: lp.slipped,
+        success: bridge.ended(),
+    })
+}
+
+struct LoopState {
+    ticks: u64,
+    damping_ticks: u64,
+    jitter: JitterWindow,
+    stats_period: Duration,
+    last_stats: Instant,
+    reported_invalid: u64,
+    reported_lost: u64,
+    window_start_ticks: u64,
+    period_us: f64,
+    log_limit: RateLimiter,
+    slipped: u64,
+}
+
+impl LoopState {
+    fn new(config: &BridgeConfig) -> Self {
+        let period_us = 1e6 / config.rate_hz;
+        Self {
+            ticks: 0,
+            damping_ticks: 0,
+            jitter: JitterWindow::new(4096, period_us),
+            stats_period: Duration::from_secs_f64(config.stats_period_ms * 1e-3),
+            last_stats: Instant::now(),
+            reported_invalid: 0,
+            reported_lost: 0,
+            window_start_ticks: 0,
+            period_us,
+            log_limit: RateLimiter::new(Duration::from_secs(1)),
+            slipped: 0,
+        }
+    }
+
+    fn invalid_total(&self, bridge: &Bridge, ports: &Ports) -> u64 {
+        bridge.rejected() + ports.low_cmd.stats().invalid
+    }
+}
+
+fn drain(ports: &mut Ports, bridge: &mut Bridge, lp: &mut LoopState) -> Result<(), BusError> {
+    loop {
+        let limit = &mut lp.log_limit;
+        let sample = ports.low_cmd.receive_with(|e| {
+            if let Some(n) = limit.check() {
+                warn!(error = %e, suppressed = n, "invalid LowCmd rejected");
+            }
+        })?;
+        let Some(sample) = sample else { return Ok(()) };
+        if let Err(e) = bridge.offer(sample.payload(), Instant::now()) {
+            if let Some(n) = lp.log_limit.check() {
+                warn!(error = %e, suppressed = n, "LowCmd refused by the motor-board rules");
+            }
+        }
+    }
+}
+
+fn publish_tick(ports: &mut Ports, bridge: &mut Bridge, lp: &mut LoopState, damp: bool) -> Result<(), BusError> {
+    let t = bridge.robot_time_ns();
+    let sensors = *bridge.sensors();
+    let modes = bridge.motor_modes(damp);
+    let header = ports.low_state.publish_with(|s| crate::convert::fill_low_state(s, t, &sensors, &modes))?;
+    let map = *bridge.runner().simulator().motor_map();
+    let radius = bridge.foot_radius();
+    let feet = bridge.runner().foot_positions().unwrap_or([nalgebra::Vector3::zeros(); robot::NUM_LEGS]);
+    let state = bridge.state();
+    ports.ground_truth.publish_with(|g| crate::convert::fill_ground_truth(&mut g.state, t, header.seq, state, &map, &feet, radius))?;
+    let events: [Option<(u64, sim::scenario::FiredEvent)>; crate::bridge::MAX_TICK_EVENTS] = {
+        let mut a = [None; crate::bridge::MAX_TICK_EVENTS];
+        for (slot, e) in a.iter_mut().zip(bridge.events()) {
+            *slot = Some(e);
+        }
+        a
+    };
+    for (time, e) in events.iter().flatten() {
+        ports.events.publish_with(|ev| crate::convert::fill_event(ev, *time, e))?;
+        info!(event = ?e, robot_time_s = *time as f64 * 1e-9, "scenario event");
+    }
+    lp.ticks += 1;
+    if damp {
+        lp.damping_ticks += 1;
+    }
+    if lp.last_stats.elapsed() >= lp.stats_period {
+        publish_stats(ports, bridge, lp, false)?;
+    }
+    Ok(())
+}
+
+fn publish_stats(ports: &mut Ports, bridge: &Bridge, lp: &mut LoopState, _final: bool) -> Result<(), BusError> {
+    let invalid = lp.invalid_total(bridge, ports);
+    let lost = ports.low_cmd.stats().lost;
+    let mut stats = LoopStats::default();
+    stats.set_process_name("sim_bridge");
+    lp.jitter.flush_into(&mut stats);
+    stats.iterations = lp.ticks - lp.window_start_ticks;
+    stats.period_us = lp.period_us;
+    stats.invalid_inputs = invalid - lp.reported_invalid;
+    stats.dropped_inputs = lost - lp.reported_lost;
+    stats.state_code = bridge.drive() as u32;
+    lp.reported_invalid = invalid;
+    lp.reported_lost = lost;
+    lp.window_start_ticks = lp.ticks;
+    lp.last_stats = Instant::now();
+    ports.stats.publish(&stats)?;
+    if bridge.drive() == DriveState::Damping {
+        if let Some(n) = lp.log_limit.check() {
+            warn!(suppressed = n, "no valid LowCmd: joints damped");
+        }
+    }
+    Ok(())
+}
