@@ -16,6 +16,7 @@ pub mod chart;
 pub mod law;
 pub mod split;
 pub mod stand;
+pub mod sway;
 
 pub use law::{Following, LawOutput, TrackingLaw};
 pub use stand::{StandConfig, StandPlanner, StandReference};

@@ -1,0 +1,88 @@
+//! Test planner: publishes a body-sway Trajectory (re-planned every 50 ms from the newest
+//! estimate's robot time) for `--sway-s` seconds, then either stops (`--then stop`: the tracker
+//! must fall back to standing) or publishes corrupted plans (`--then corrupt`: NaN in a gain; the
+//! tracker must reject them and keep the last good one). Prints a JSON line at the end.
+
+use std::time::{Duration, Instant};
+
+use clap::{Parser, ValueEnum};
+use msgs::{Bus, EstimatedState, Trajectory};
+use tracker::sway::SwayPlanner;
+use tracker::{StandConfig, StandPlanner};
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum Then {
+    Stop,
+    Corrupt,
+}
+
+#[derive(Parser)]
+struct Args {
+    #[arg(long)]
+    prefix: String,
+    #[arg(long, default_value_t = 0.02)]
+    amplitude: f64,
+    #[arg(long, default_value_t = 2.0)]
+    period_s: f64,
+    #[arg(long, default_value_t = 4.0)]
+    sway_s: f64,
+    #[arg(long, value_enum, default_value = "stop")]
+    then: Then,
+    #[arg(long, default_value_t = 1.0)]
+    then_s: f64,
+}
+
+fn main() {
+    let a = Args::parse();
+    let bus = Bus::new(&a.prefix, "test_planner").expect("bus");
+    let mut est = bus.subscriber::<EstimatedState>(4).expect("sub");
+    let mut plans = bus.publisher::<Trajectory>().expect("pub");
+    // Anchor at the robot's first estimate.
+    let start = Instant::now();
+    let first = loop {
+        let _ = est.wait(Duration::from_millis(50));
+        if let Some(e) = est.latest().expect("receive") {
+            break *e;
+        }
+        assert!(start.elapsed() < Duration::from_secs(20), "no EstimatedState");
+    };
+    let yaw = {
+        let q = first.base_orientation_xyzw;
+        (2.0 * (q[3] * q[2] + q[0] * q[1])).atan2(1.0 - 2.0 * (q[1] * q[1] + q[2] * q[2]))
+    };
+    let stand = StandPlanner::new(&StandConfig::default()).expect("stand").anchored(first.base_position[0], first.base_position[1], yaw);
+    let mut sway = SwayPlanner::new(stand).expect("sway");
+    let phase0 = first.robot_time_ns;
+    let (mut sent, mut corrupt_sent, mut id) = (0u64, 0u64, 0u64);
+    let mut latest_t = first.robot_time_ns;
+    let t_start = Instant::now();
+    loop {
+        std::thread::sleep(Duration::from_millis(50));
+        if let Some(e) = est.latest().expect("receive") {
+            latest_t = e.robot_time_ns;
+        }
+        let elapsed = t_start.elapsed().as_secs_f64();
+        if elapsed > a.sway_s + a.then_s {
+            break;
+        }
+        let corrupt = elapsed > a.sway_s;
+        if corrupt && a.then == Then::Stop {
+            continue;
+        }
+        id += 1;
+        plans
+            .publish_with(|t| {
+                sway.fill(t, latest_t, phase0, a.amplitude, a.period_s, 64, 0.02, id);
+                if corrupt {
+                    t.knots[3].k[100] = f64::NAN;
+                }
+            })
+            .expect("publish");
+        if corrupt {
+            corrupt_sent += 1;
+        } else {
+            sent += 1;
+        }
+    }
+    println!("{{\"sent\":{sent},\"corrupt_sent\":{corrupt_sent},\"last_good_id\":{}}}", id - corrupt_sent);
+}
