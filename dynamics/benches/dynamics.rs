@@ -69,6 +69,29 @@ fn benches(c: &mut Criterion) {
             )
         })
     });
+    c.bench_function("rnea_derivatives", |b| {
+        b.iter(|| black_box(rnea_derivatives(&model, &mut data, black_box(&q), &v, &a).unwrap().dtau_dq[(0, 0)]))
+    });
+    c.bench_function("aba_derivatives", |b| {
+        b.iter(|| black_box(aba_derivatives(&model, &mut data, black_box(&q), &v, &tau).unwrap().ddq_dq[(0, 0)]))
+    });
+    let two = StanceSet::from_mask(0b1001);
+    c.bench_function("stance_dynamics_derivatives_2feet", |b| {
+        b.iter(|| {
+            black_box(
+                stance_dynamics_derivatives(&model, &mut data, black_box(&q), &v, &tau, two)
+                    .unwrap()
+                    .ddq_dq[(0, 0)],
+            )
+        })
+    });
+    // Touchdown of foot 1 from {0, 3}, with the velocity sign chosen so that the foot approaches.
+    let vt = if hybrid::touchdown_saltation(&model, &mut data, &q, &v, &tau, two, 1).is_ok() { v.clone() } else { -&v };
+    c.bench_function("saltation_touchdown", |b| {
+        b.iter(|| {
+            black_box(hybrid::touchdown_saltation(&model, &mut data, black_box(&q), &vt, &tau, two, 1).unwrap()[(0, 0)])
+        })
+    });
 }
 
 criterion_group!(dynamics_benches, benches);

@@ -92,7 +92,7 @@ fn main() {
     let st = states(&model, 64);
     let all4 = StanceSet::ALL4;
     let two = StanceSet::from_mask(0b1001);
-    let mut d: Vec<Data> = (0..10).map(|_| Data::new(&model)).collect();
+    let mut d: Vec<Data> = (0..14).map(|_| Data::new(&model)).collect();
     let mut it = d.iter_mut();
     let m = &model;
     let mut benches: Vec<Bench> = vec![
@@ -153,6 +153,39 @@ fn main() {
                 black_box(impact_map(m, d, &s.q, &s.v, all4).unwrap().v_plus);
             })
         }),
+        ("rnea_derivatives_us", {
+            let d = it.next().unwrap();
+            Box::new(move |s: &State| {
+                black_box(rnea_derivatives(m, d, &s.q, &s.v, &s.a).unwrap().dtau_dq);
+            })
+        }),
+        ("aba_derivatives_us", {
+            let d = it.next().unwrap();
+            Box::new(move |s: &State| {
+                black_box(aba_derivatives(m, d, &s.q, &s.v, &s.tau).unwrap().ddq_dq);
+            })
+        }),
+        ("stance_dynamics_derivatives_us", {
+            let d = it.next().unwrap();
+            Box::new(move |s: &State| {
+                black_box(stance_dynamics_derivatives(m, d, &s.q, &s.v, &s.tau, two).unwrap().ddq_dq);
+            })
+        }),
+        ("saltation_touchdown_us", {
+            let d = it.next().unwrap();
+            // Touchdown of foot 1 (FL) from the trot pair {FR, RL}; the state's velocity is
+            // flipped where needed so that the foot approaches the ground.
+            Box::new(move |s: &State| {
+                let pre = StanceSet::from_mask(0b1001);
+                match hybrid::touchdown_saltation(m, d, &s.q, &s.v, &s.tau, pre, 1) {
+                    Ok(x) => black_box(x[(0, 0)]),
+                    Err(_) => {
+                        let v = -&s.v; // allocation outside the library call; rare
+                        black_box(hybrid::touchdown_saltation(m, d, &s.q, &v, &s.tau, pre, 1).unwrap()[(0, 0)])
+                    }
+                };
+            })
+        }),
         ("nle_us", {
             let d = it.next().unwrap();
             Box::new(move |s: &State| {
@@ -205,6 +238,8 @@ fn main() {
         ("crba_us", 0.94),
         ("aba_us", 4.09),
         ("fk_feet_us", 0.77),
+        ("rnea_derivatives_us", 7.34),
+        ("aba_derivatives_us", 10.90),
     ];
     println!(
         "dynamics bench: A1 nq {} nv {}, {} runs x {} calls, median of run means",

@@ -4,7 +4,7 @@
 Loads OUR URDF (dynamics/urdf/a1.urdf) with a free-flyer root, sets the armature the crate uses
 (robot::ARMATURE = 0.01 on every joint), evaluates at seeded random states:
   foot positions, foot world-aligned Jacobians and J̇v (drift), RNEA, nonlinear effects, CRBA,
-  ABA, and stance dynamics / impact map for a random stance set (KKT solved with numpy from
+  ABA, RNEA and ABA derivatives (computeRNEADerivatives / computeABADerivatives), and stance dynamics / impact map for a random stance set (KKT solved with numpy from
   Pinocchio's M, b, J and J̇v),
 and writes dynamics/tests/data/golden.json. Model order (Pinocchio's) is recorded as `joint_names`.
 
@@ -105,11 +105,29 @@ def main():
     }
     out["arm"] = arm_golden(rng)
     out["lie"] = lie_golden(model, rng)
+    # Last, so that the random stream of the sections above is unchanged.
+    out["derivatives"] = derivatives_golden(model, data, rng)
     with open(OUT, "w") as f:
         json.dump(out, f, separators=(",", ":"))
     print(f"wrote {OUT}: {len(states)} states, {os.path.getsize(OUT)} bytes")
     if "--time" in sys.argv:
         time_pinocchio(model, data, fids, rng)
+
+
+def derivatives_golden(model, data, rng, n=4):
+    """computeRNEADerivatives and computeABADerivatives (tangent-space q derivatives) at n states."""
+    out = []
+    sym = lambda m: np.triu(m) + np.triu(m, 1).T
+    for _ in range(n):
+        q, v, a, tau = random_state(model, rng)
+        dq, dv, _ = pin.computeRNEADerivatives(model, data, q, v, a)
+        dq, dv = dq.copy(), dv.copy()
+        aq, av, minv = pin.computeABADerivatives(model, data, q, v, tau)
+        out.append({"q": q.tolist(), "v": v.tolist(), "a": a.tolist(), "tau": tau.tolist(),
+                    "rnea_dq": dq.flatten().tolist(), "rnea_dv": dv.flatten().tolist(),
+                    "aba_dq": aq.flatten().tolist(), "aba_dv": av.flatten().tolist(),
+                    "minv": sym(minv).flatten().tolist()})
+    return out
 
 
 def lie_golden(model, rng):

@@ -44,5 +44,7 @@ print(json.dumps({
     "crba_us": bench(lambda: pin.crba(model, data, q)) - overhead,
     "aba_us": bench(lambda: pin.aba(model, data, q, v, tau)) - overhead,
     "fk_feet_us": bench(lambda: pin.forwardKinematics(model, data, q)) - overhead + 4 * max(frame - overhead, 0.0),
+    "rnea_derivatives_us": bench(lambda: pin.computeRNEADerivatives(model, data, q, v, a)) - overhead,
+    "aba_derivatives_us": bench(lambda: pin.computeABADerivatives(model, data, q, v, tau)) - overhead,
     "python_call_overhead_us": overhead,
 }))

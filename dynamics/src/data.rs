@@ -162,6 +162,12 @@ pub struct Data<T: Scalar = f64> {
     pub contact: ContactWorkspace<T>,
     /// Stand torques and centroidal quantities.
     pub helpers: HelpersWorkspace<T>,
+    /// RNEA and ABA derivatives.
+    pub derivatives: crate::derivative_data::DerivativeWorkspace<T>,
+    /// Stance-dynamics and impact-map derivatives.
+    pub contact_derivatives: crate::derivative_data::ContactDerivativeWorkspace<T>,
+    /// Flow Jacobians, saltation matrices, step linearisations.
+    pub hybrid: crate::derivative_data::HybridWorkspace<T>,
 }
 
 impl<T: Scalar> Data<T> {
@@ -244,6 +250,9 @@ impl<T: Scalar> Data<T> {
                 linear_momentum: Vector3::zeros(),
                 angular_momentum: Vector3::zeros(),
             },
+            derivatives: crate::derivative_data::DerivativeWorkspace::new(model),
+            contact_derivatives: crate::derivative_data::ContactDerivativeWorkspace::new(model),
+            hybrid: crate::derivative_data::HybridWorkspace::new(model),
         }
     }
 }

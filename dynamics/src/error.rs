@@ -61,6 +61,14 @@ pub enum DynamicsError {
     /// The mass matrix was not positive definite (should never happen with positive inertias).
     #[error("mass matrix not positive definite")]
     SingularMassMatrix,
+    /// A saltation matrix was asked at a state where the guard is not crossed transversally
+    /// (touchdown: the foot does not approach the ground; liftoff: the normal force does not
+    /// decrease), so `D_x g · f⁻` is not negative and eq. 1 is undefined.
+    #[error("event is not transversal (guard rate D_x g · f- is not negative)")]
+    NonTransversalEvent,
+    /// A touchdown was asked for a foot already in the stance set, or a liftoff for one not in it.
+    #[error("foot {0} cannot make this transition from the given stance set")]
+    BadTransition(usize),
 }
 
 /// Checks a length.

@@ -44,6 +44,13 @@
 //! | [`stance_dynamics`] (eq. 40-41), [`impact_map`], [`delassus`] | `contact.{ddq, force, v_plus, impulse, delassus}` |
 //! | [`stand_torques`], [`stand_configuration`], [`centroidal`], [`kinetic_energy`], [`potential_energy`] | `helpers.*` |
 //! | [`integrate`], [`difference`], [`lie`] (SE(3)/SO(3) exp/log, right Jacobians) | caller's buffers |
+//! | [`rnea_derivatives`] (∂τ/∂q in the tangent space, ∂τ/∂v, ∂τ/∂a = M) | `derivatives.{tau, dtau_dq, dtau_dv, dtau_da}` |
+//! | [`aba_derivatives`] (∂q̈/∂q, ∂q̈/∂v, M⁻¹; Pinocchio's `computeABADerivatives`) | `derivatives.{ddq, ddq_dq, ddq_dv, minv}` |
+//! | [`stance_dynamics_derivatives`] (q̈ and λ w.r.t. q, v, τ, any stance set) | `contact_derivatives.{ddq_dq, ddq_dv, ddq_dtau, force_dq, force_dv, force_dtau}` |
+//! | [`impact_map_derivatives`] (∂v⁺/∂q analytical, ∂v⁺/∂v⁻, ∂Λ) | `contact_derivatives.{v_plus_dq, v_plus_dv, impulse_dq, impulse_dv}` |
+//! | [`hybrid::flow_jacobians`], [`hybrid::integrate_jacobians`] (D_x F, D_τ F; dIntegrate) | `hybrid.{flow_dx, flow_dtau}`, caller's buffers |
+//! | [`hybrid::touchdown_saltation`], [`hybrid::liftoff_saltation`], [`hybrid::simultaneous_touchdown_saltation`] (eq. 1) | `hybrid.{saltation, saltation_dtau, reset_dx, guard_dx, guard_dtau, f_minus, f_plus, v_plus}` |
+//! | [`hybrid::step`], [`hybrid::step_derivatives`], [`hybrid::event_step_derivatives`] (eq. 27-28 or exact) | `hybrid.{q_next, v_next, step_a, step_b}` |
 //!
 //! # Example
 //! ```
@@ -79,13 +86,17 @@
 //! - `cargo bench -p dynamics` (criterion) and
 //!   `cargo run --release -p dynamics --example bench -- --json [--pinocchio]` time the hot path;
 //!   `--pinocchio` interleaves `scripts/pin_bench.py` runs and prints the ratios.
-//! - The derivative half (issue 6) adds its own workspaces next to those in [`data`], and can use
-//!   [`Model::cast`] to dual numbers as the oracle.
+//! - The derivative half (issue 6) keeps its workspaces in [`derivative_data`]; its tests use
+//!   [`Model::cast`] to dual numbers as the oracle (`tests/derivatives.rs`,
+//!   `tests/contact_derivatives.rs`) and an event-driven flow for the saltation matrices
+//!   (`tests/saltation.rs`).
 #![warn(missing_docs)]
 
 pub mod algorithm;
 pub mod configuration;
 pub mod data;
+pub mod derivative_data;
+pub mod hybrid;
 pub mod error;
 pub mod lie;
 pub mod model;
@@ -93,6 +104,11 @@ pub mod scalar;
 pub mod spatial;
 
 pub use algorithm::aba::{aba, aba_with_forces};
+pub use algorithm::aba_derivatives::{aba_derivatives, AbaDerivatives};
+pub use algorithm::contact_derivatives::{
+    impact_map_derivatives, stance_dynamics_derivatives, ImpactDerivatives, StanceDerivatives,
+};
+pub use algorithm::rnea_derivatives::{rnea_derivatives, RneaDerivatives};
 pub use algorithm::centroidal::{centroidal, kinetic_energy, potential_energy};
 pub use algorithm::cholesky::{cholesky, mass_solve_in_place};
 pub use algorithm::contact::{delassus, stance_dynamics, StanceSet, StanceSolution};

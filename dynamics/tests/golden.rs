@@ -330,3 +330,40 @@ fn se3_maps_and_configuration_integration_match_pinocchio() {
         );
     }
 }
+
+#[derive(Deserialize)]
+struct DerivState {
+    q: Vec<f64>,
+    v: Vec<f64>,
+    a: Vec<f64>,
+    tau: Vec<f64>,
+    rnea_dq: Vec<f64>,
+    rnea_dv: Vec<f64>,
+    aba_dq: Vec<f64>,
+    aba_dv: Vec<f64>,
+    minv: Vec<f64>,
+}
+
+#[derive(Deserialize)]
+struct WithDerivatives {
+    derivatives: Vec<DerivState>,
+}
+
+#[test]
+fn rnea_and_aba_derivatives_match_pinocchio() {
+    let g: WithDerivatives = serde_json::from_str(include_str!("data/golden.json")).unwrap();
+    let (model, mut data) = common::a1();
+    // Row-major in the file, column-major here.
+    let flat = |m: &nalgebra::DMatrix<f64>| -> Vec<f64> { m.transpose().iter().copied().collect() };
+    assert!(!g.derivatives.is_empty());
+    for (n, s) in g.derivatives.iter().enumerate() {
+        let d = |x: &Vec<f64>| DVector::from_column_slice(x);
+        let r = dynamics::rnea_derivatives(&model, &mut data, &d(&s.q), &d(&s.v), &d(&s.a)).unwrap();
+        assert!(common::rel_err(&flat(r.dtau_dq), &s.rnea_dq) < 1e-9, "state {n} dtau/dq");
+        assert!(common::rel_err(&flat(r.dtau_dv), &s.rnea_dv) < 1e-9, "state {n} dtau/dv");
+        let a = dynamics::aba_derivatives(&model, &mut data, &d(&s.q), &d(&s.v), &d(&s.tau)).unwrap();
+        assert!(common::rel_err(&flat(a.ddq_dq), &s.aba_dq) < 1e-8, "state {n} ddq/dq");
+        assert!(common::rel_err(&flat(a.ddq_dv), &s.aba_dv) < 1e-8, "state {n} ddq/dv");
+        assert!(common::rel_err(&flat(a.minv), &s.minv) < 1e-9, "state {n} minv");
+    }
+}

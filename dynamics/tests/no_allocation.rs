@@ -95,4 +95,32 @@ fn hot_path_calls_allocate_nothing_after_data_is_built() {
         difference(&model, &q, &q_out, &mut v_out).unwrap();
     });
     assert_eq!(n, 0, "{n} allocations in the hot path");
+    // The derivative half (issue 6).
+    let (mut jq, mut jw) = (nalgebra::DMatrix::zeros(18, 18), nalgebra::DMatrix::zeros(18, 18));
+    let map = MotorMap::new(&model).unwrap();
+    let qs = stand_configuration(&model, &mut data, &map, &robot::STAND_POSE).unwrap();
+    let n = allocations(|| {
+        rnea_derivatives(&model, &mut data, &q, &v, &a).unwrap();
+        aba_derivatives(&model, &mut data, &q, &v, &tau).unwrap();
+        for mask in 0..16 {
+            let s = StanceSet::from_mask(mask);
+            stance_dynamics_derivatives(&model, &mut data, &q, &v, &tau, s).unwrap();
+            if mask > 0 {
+                impact_map_derivatives(&model, &mut data, &q, &v, s).unwrap();
+            }
+            hybrid::flow_jacobians(&model, &mut data, &q, &v, &tau, s).unwrap();
+            hybrid::step(&model, &mut data, &q, &v, &tau, s, 0.01).unwrap();
+            hybrid::step_derivatives(&model, &mut data, &q, &v, &tau, s, 0.01).unwrap();
+        }
+        hybrid::integrate_jacobians(&model, &q, &v, &mut jq, &mut jw).unwrap();
+        // Events: whichever are transversal at this state; errors allocate nothing either.
+        let s = StanceSet::from_mask(0b0011);
+        let _ = hybrid::touchdown_saltation(&model, &mut data, &qs, &v, &tau, s, 2);
+        let _ = hybrid::liftoff_saltation(&model, &mut data, &q, &v, &tau, s, 1);
+        let _ = hybrid::simultaneous_touchdown_saltation(&model, &mut data, &qs, &v, &tau, s, StanceSet::from_mask(0b1100));
+        for place in [hybrid::EventPlacement::AtEnd, hybrid::EventPlacement::Exact] {
+            let _ = hybrid::event_step_derivatives(&model, &mut data, &qs, &v, &tau, s, 0.01, hybrid::Event::Touchdown(2), 0.5, place);
+        }
+    });
+    assert_eq!(n, 0, "{n} allocations in the derivative calls");
 }

@@ -69,3 +69,49 @@ pub fn rel_err(a: &[f64], b: &[f64]) -> f64 {
         .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
         / scale
 }
+
+/// Forward-mode Jacobian with dual numbers: column j is the derivative of `f` at q ⊕ ε e_j
+/// (`wrt = 0`, the tangent space), v + ε e_j (`wrt = 1`) or w + ε e_j (`wrt = 2`); `f` returns
+/// `rows` values.
+pub fn dual_jacobian(
+    model: &dynamics::Model,
+    q: &DVector<f64>,
+    v: &DVector<f64>,
+    w: &DVector<f64>,
+    wrt: usize,
+    rows: usize,
+    mut f: impl FnMut(
+        &dynamics::Model<num_dual::Dual64>,
+        &mut dynamics::Data<num_dual::Dual64>,
+        &DVector<num_dual::Dual64>,
+        &DVector<num_dual::Dual64>,
+        &DVector<num_dual::Dual64>,
+    ) -> DVector<num_dual::Dual64>,
+) -> nalgebra::DMatrix<f64> {
+    use num_dual::Dual64;
+    let dmodel: dynamics::Model<Dual64> = model.cast();
+    let mut ddata = dynamics::Data::new(&dmodel);
+    let nv = model.nv;
+    let mut out = nalgebra::DMatrix::zeros(rows, nv);
+    let dq0 = q.map(Dual64::from_re);
+    for j in 0..nv {
+        let seed = |x: &DVector<f64>, on: bool| {
+            DVector::from_fn(x.len(), |i, _| Dual64::new(x[i], if on && i == j { 1.0 } else { 0.0 }))
+        };
+        let mut dq = dq0.clone();
+        if wrt == 0 {
+            let dir = seed(&DVector::zeros(nv), true);
+            dynamics::integrate(&dmodel, &dq0, &dir, &mut dq).unwrap();
+        }
+        let r = f(&dmodel, &mut ddata, &dq, &seed(v, wrt == 1), &seed(w, wrt == 2));
+        for i in 0..rows {
+            out[(i, j)] = r[i].eps;
+        }
+    }
+    out
+}
+
+/// max |a − b| / max(1, |b|∞) for matrices.
+pub fn rel_mat(a: &nalgebra::DMatrix<f64>, b: &nalgebra::DMatrix<f64>) -> f64 {
+    (a - b).amax() / b.amax().max(1.0)
+}
