@@ -10,5 +10,5 @@ pub mod binaries;
 pub mod stack;
 pub mod supervisor;
 
-pub use stack::{ProcessSpec, RestartPolicy, ScenarioSpec, StackSpec, DEFAULT_STACK};
+pub use stack::{ProcessSpec, RestartPolicy, ScenarioSpec, StackSpec, DEFAULT_STACK, DEMO_STACK};
 pub use supervisor::{Outcome, Supervisor, SUMMARY_MARKER};

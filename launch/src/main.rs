@@ -23,6 +23,9 @@ struct Args {
     /// Print the default stack file and exit.
     #[arg(long)]
     print_default_stack: bool,
+    /// Run the IPC demo stack (talker and listener) instead of the default.
+    #[arg(long)]
+    demo: bool,
     /// Print one JSON summary object on the last line.
     #[arg(long)]
     json: bool,
@@ -39,6 +42,7 @@ fn main() {
     }
     let text = match &args.stack {
         Some(p) => std::fs::read_to_string(p).unwrap_or_else(|e| fail(&format!("cannot read {}: {e}", p.display()))),
+        None if args.demo => launch::DEMO_STACK.to_string(),
         None => DEFAULT_STACK.to_string(),
     };
     let stack = StackSpec::parse(&text).unwrap_or_else(|e| fail(&format!("invalid stack file: {e}")));
@@ -118,6 +122,10 @@ fn main() {
     for r in &reports {
         println!("  {:<16} restarts {}  exit {:?}{}", r.name, r.restarts, r.exit_code, if r.failed { "  FAILED" } else { "" });
     }
+    for (key, path) in &stack.summary {
+        let value = launch::stack::lookup(&sink.summaries, path).map(|v| v.to_string()).unwrap_or_else(|| "-".into());
+        println!("  {key:<28} {value}");
+    }
     if args.json {
         let procs: Vec<_> = reports
             .iter()
@@ -128,6 +136,11 @@ fn main() {
             "duration_s": start.elapsed().as_secs_f64(), "scenario_value": scenario_value,
             "processes": procs, "summaries": sink.summaries,
         });
+        let mut summary = summary;
+        for (key, path) in &stack.summary {
+            let value = launch::stack::lookup(&sink.summaries, path).cloned().unwrap_or(serde_json::Value::Null);
+            summary[key.as_str()] = value;
+        }
         println!("{summary}");
     }
     std::process::exit(if ok { 0 } else { 1 });

@@ -104,15 +104,30 @@ pub struct StackSpec {
     /// Commands run in order after the stack stopped.
     #[serde(default, rename = "post")]
     pub post: Vec<PostSpec>,
+    /// Top-level keys of the `--json` summary: name → "process.key" of a child's summary.
+    #[serde(default)]
+    pub summary: std::collections::BTreeMap<String, String>,
 }
 
-/// Substitute `{out}` and `{prefix}` in `args`.
+/// Substitute `{out}`, `{prefix}` and `{root}` (the source checkout the launcher was built from,
+/// for shipped files such as scenarios) in `args`.
 pub fn expand_args(args: &[String], out: &str, prefix: &str) -> Vec<String> {
-    args.iter().map(|a| a.replace("{out}", out).replace("{prefix}", prefix)).collect()
+    let root = crate::binaries::workspace_root().map(|p| p.display().to_string()).unwrap_or_else(|| ".".into());
+    args.iter().map(|a| a.replace("{out}", out).replace("{prefix}", prefix).replace("{root}", &root)).collect()
 }
 
-/// The stack `cargo run -p launch` runs without arguments.
-pub const DEFAULT_STACK: &str = include_str!("../stacks/demo.toml");
+/// Look `path` ("process.key") up in the children's summaries.
+pub fn lookup<'a>(summaries: &'a std::collections::BTreeMap<String, serde_json::Value>, path: &str) -> Option<&'a serde_json::Value> {
+    let (process, key) = path.split_once('.')?;
+    summaries.get(process)?.get(key)
+}
+
+/// The stack `cargo run -p launch` runs without arguments: the simulated A1 standing and
+/// rejecting a lateral push (sim_bridge lock-step, estimator, tracker, recorder).
+pub const DEFAULT_STACK: &str = include_str!("../stacks/stand_push.toml");
+
+/// The IPC demo stack (talker and listener), `launch/stacks/demo.toml`.
+pub const DEMO_STACK: &str = include_str!("../stacks/demo.toml");
 
 impl StackSpec {
     /// Parse a stack file's text.
@@ -135,8 +150,18 @@ mod tests {
     use super::*;
 
     #[test]
-    fn default_stack_parses_with_defaults_filled_in() {
+    fn default_stack_is_the_simulated_push_and_records_its_run() {
         let s = StackSpec::parse(DEFAULT_STACK).unwrap();
+        assert_eq!(s.name, "stand_push");
+        let names: Vec<&str> = s.processes.iter().map(|p| p.name.as_str()).collect();
+        assert_eq!(names, ["recorder", "estimator", "tracker", "sim_bridge"]);
+        assert!(s.post.iter().any(|p| p.bin == "record"));
+        assert_eq!(s.summary["fell"], "sim_bridge.fell");
+    }
+
+    #[test]
+    fn demo_stack_parses_with_defaults_filled_in() {
+        let s = StackSpec::parse(DEMO_STACK).unwrap();
         assert_eq!(s.name, "demo");
         assert!(s.scenario.end_on_event);
         let by_name = |n: &str| s.processes.iter().find(|p| p.name == n).unwrap();
@@ -148,8 +173,9 @@ mod tests {
 
     #[test]
     fn placeholders_are_expanded() {
-        let a = expand_args(&["--out".into(), "{out}/run.mcap".into(), "{prefix}".into()], "out/x", "p1");
-        assert_eq!(a, vec!["--out", "out/x/run.mcap", "p1"]);
+        let a = expand_args(&["--out".into(), "{out}/run.mcap".into(), "{prefix}".into(), "{root}/a".into()], "out/x", "p1");
+        assert_eq!(&a[..3], &["--out", "out/x/run.mcap", "p1"]);
+        assert!(a[3].ends_with("/a") && std::path::Path::new(&a[3]).parent().unwrap().join("Cargo.toml").is_file());
     }
 
     #[test]

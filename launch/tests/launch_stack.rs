@@ -24,7 +24,7 @@ fn run(args: &[&str]) -> (Option<i32>, String) {
 
 #[test]
 fn default_stack_runs_to_the_scenario_end_and_prints_the_summary_last() {
-    let (code, out) = run(&["--no-build", "--json"]);
+    let (code, out) = run(&["--demo", "--no-build", "--json"]);
     let s = last_json(&out);
     assert_eq!(code, Some(0), "{out}");
     assert_eq!(s["outcome"], "scenario_end");

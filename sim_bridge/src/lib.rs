@@ -51,6 +51,7 @@
 pub mod bridge;
 pub mod config;
 pub mod convert;
+pub mod judge;
 pub mod pacer;
 pub mod run;
 

@@ -44,6 +44,9 @@ pub struct RunSummary {
     pub slipped_ticks: u64,
     /// `Some(success)` if the scenario ended.
     pub success: Option<bool>,
+    /// The referee's verdict on the true state (fall, deviation, slip, latency).
+    #[serde(flatten)]
+    pub verdict: crate::judge::Verdict,
 }
 
 struct Ports {
@@ -128,6 +131,7 @@ pub fn run(bus: &Bus, config: &BridgeConfig, bridge: &mut Bridge) -> Result<RunS
         damping_ticks: lp.damping_ticks,
         slipped_ticks: lp.slipped,
         success: bridge.ended(),
+        verdict: lp.judge.verdict(),
     })
 }
 
@@ -143,6 +147,7 @@ struct LoopState {
     period_us: f64,
     log_limit: RateLimiter,
     slipped: u64,
+    judge: crate::judge::Judge,
 }
 
 impl LoopState {
@@ -160,6 +165,7 @@ impl LoopState {
             period_us,
             log_limit: RateLimiter::new(Duration::from_secs(1)),
             slipped: 0,
+            judge: crate::judge::Judge::new(),
         }
     }
 
@@ -177,6 +183,7 @@ fn drain(ports: &mut Ports, bridge: &mut Bridge, lp: &mut LoopState) -> Result<(
             }
         })?;
         let Some(sample) = sample else { return Ok(()) };
+        lp.judge.answered(sample.payload().robot_time_ns, Instant::now());
         if let Err(e) = bridge.offer(sample.payload(), Instant::now()) {
             if let Some(n) = lp.log_limit.check() {
                 warn!(error = %e, suppressed = n, "LowCmd refused by the motor-board rules");
@@ -190,10 +197,13 @@ fn publish_tick(ports: &mut Ports, bridge: &mut Bridge, lp: &mut LoopState, damp
     let sensors = *bridge.sensors();
     let modes = bridge.motor_modes(damp);
     let header = ports.low_state.publish_with(|s| crate::convert::fill_low_state(s, t, &sensors, &modes))?;
+    lp.judge.published(t, Instant::now());
     let map = *bridge.runner().simulator().motor_map();
     let radius = bridge.foot_radius();
     let feet = bridge.runner().foot_positions().unwrap_or([nalgebra::Vector3::zeros(); robot::NUM_LEGS]);
     let state = bridge.state();
+    let contact_points: [nalgebra::Vector3<f64>; robot::NUM_LEGS] = std::array::from_fn(|i| feet[i] - nalgebra::Vector3::z() * radius);
+    lp.judge.observe(state.base_position(), &state.base_rotation(), &contact_points, state.contact_mask);
     ports.ground_truth.publish_with(|g| crate::convert::fill_ground_truth(&mut g.state, t, header.seq, state, &map, &feet, radius))?;
     let events: [Option<(u64, sim::scenario::FiredEvent)>; crate::bridge::MAX_TICK_EVENTS] = {
         let mut a = [None; crate::bridge::MAX_TICK_EVENTS];

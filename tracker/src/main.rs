@@ -24,6 +24,37 @@ use tracker::{Following, StandConfig, StandPlanner, StandReference, TrackingLaw}
 struct Args {
     #[command(flatten)]
     common: CommonArgs,
+    /// Track the simulator's GroundTruth instead of the estimator's EstimatedState (debugging, or
+    /// before an estimator exists).
+    #[arg(long)]
+    ground_truth: bool,
+}
+
+/// The state input: the estimator's, or the simulator's ground truth in the same layout.
+enum StateInput {
+    Estimate(msgs::TopicSubscriber<EstimatedState>),
+    Truth(msgs::TopicSubscriber<msgs::GroundTruth>),
+}
+
+impl StateInput {
+    fn wait(&self, d: Duration) -> Result<WaitOutcome, msgs::BusError> {
+        match self {
+            StateInput::Estimate(s) => s.wait(d),
+            StateInput::Truth(s) => s.wait(d),
+        }
+    }
+    fn latest(&mut self, on_invalid: impl FnMut(&msgs::ValidationError)) -> Result<Option<EstimatedState>, msgs::BusError> {
+        Ok(match self {
+            StateInput::Estimate(s) => s.latest_with(on_invalid)?.map(|x| *x),
+            StateInput::Truth(s) => s.latest_with(on_invalid)?.map(|x| x.state),
+        })
+    }
+    fn stats(&self) -> msgs::service::SubscriberStats {
+        match self {
+            StateInput::Estimate(s) => s.stats(),
+            StateInput::Truth(s) => s.stats(),
+        }
+    }
 }
 
 /// Process settings.
@@ -90,13 +121,13 @@ fn main() {
         return;
     }
     let ctx = init("tracker", &args.common);
-    if let Err(e) = run(&ctx.prefix, &cfg, args.common.poll) {
+    if let Err(e) = run(&ctx.prefix, &cfg, args.common.poll, args.ground_truth) {
         error!("{e}");
         std::process::exit(1);
     }
 }
 
-fn run(prefix: &str, cfg: &TrackerConfig, poll: bool) -> Result<(), Box<dyn std::error::Error>> {
+fn run(prefix: &str, cfg: &TrackerConfig, poll: bool, ground_truth: bool) -> Result<(), Box<dyn std::error::Error>> {
     let pc = &cfg.process;
     info!("building the stand reference (stance linearisation + Riccati)");
     let stand_planner = StandPlanner::new(&cfg.stand)?;
@@ -105,7 +136,12 @@ fn run(prefix: &str, cfg: &TrackerConfig, poll: bool) -> Result<(), Box<dyn std:
     let mut law = TrackingLaw::new(model, map);
 
     let bus = Bus::new(prefix, "tracker")?;
-    let mut est_sub = bus.subscriber::<EstimatedState>(4)?;
+    let mut est_sub = if ground_truth {
+        warn!("tracking GroundTruth (simulation only), not the estimator");
+        StateInput::Truth(bus.subscriber::<msgs::GroundTruth>(4)?)
+    } else {
+        StateInput::Estimate(bus.subscriber::<EstimatedState>(4)?)
+    };
     let mut plan_sub = bus.subscriber::<Trajectory>(2)?;
     let mut op_sub = bus.subscriber::<OperatorCommand>(8)?;
     let mut cmd_pub = bus.publisher::<LowCmd>()?;
@@ -120,6 +156,8 @@ fn run(prefix: &str, cfg: &TrackerConfig, poll: bool) -> Result<(), Box<dyn std:
     let mut last_est_wall = Instant::now();
     let mut last_est: Option<EstimatedState> = None;
     let mut jitter = JitterWindow::new(4096, pc.deadline_us);
+    // The whole run, for the exit summary (LoopStats windows are flushed every second).
+    let mut run_jitter = JitterWindow::new(1 << 17, pc.deadline_us);
     let mut last_stats = Instant::now();
     let mut reject_log = RateLimiter::new(Duration::from_secs(1));
     let (mut ticks, mut plan_ticks, mut damping_ticks) = (0u64, 0u64, 0u64);
@@ -158,7 +196,7 @@ fn run(prefix: &str, cfg: &TrackerConfig, poll: bool) -> Result<(), Box<dyn std:
             plan = Some(p);
         }
 
-        let Some(est) = est_sub.latest_with(|e| {
+        let Some(est) = est_sub.latest(|e| {
             if let Some(n) = reject_log.check() {
                 warn!(error = %e, suppressed = n, "rejected EstimatedState");
             }
@@ -234,10 +272,11 @@ fn run(prefix: &str, cfg: &TrackerConfig, poll: bool) -> Result<(), Box<dyn std:
             c.robot_time_ns = t;
             c.trajectory_id = traj_id;
         })?;
-        jitter.record((monotonic_ns() - woke) as f64 / 1e3);
+        let tick_us = (monotonic_ns() - woke) as f64 / 1e3;
+        jitter.record(tick_us);
+        run_jitter.record(tick_us);
         ticks += 1;
         last_est = Some(*e);
-        drop(est);
 
         if last_stats.elapsed() > Duration::from_secs(1) {
             let s = est_sub.stats();
@@ -254,11 +293,16 @@ fn run(prefix: &str, cfg: &TrackerConfig, poll: bool) -> Result<(), Box<dyn std:
             last_stats = Instant::now();
         }
     }
-    let (p50, p99, max) = jitter.percentiles();
+    let mut whole = LoopStats::default();
+    run_jitter.flush_into(&mut whole);
     info!(ticks, plan_ticks, damping_ticks, "tracker stopping");
     println!(
-        "HILQR_SUMMARY {{\"ticks\":{ticks},\"plan_ticks\":{plan_ticks},\"damping_ticks\":{damping_ticks},\"invalid_trajectories\":{},\"tick_p50_us\":{p50:.1},\"tick_p99_us\":{p99:.1},\"tick_max_us\":{max:.1}}}",
-        plan_sub.stats().invalid
+        "HILQR_SUMMARY {{\"ticks\":{ticks},\"plan_ticks\":{plan_ticks},\"damping_ticks\":{damping_ticks},\"invalid_trajectories\":{},\"tick_p50_us\":{:.1},\"tick_p99_us\":{:.1},\"tick_max_us\":{:.1},\"deadline_misses\":{}}}",
+        plan_sub.stats().invalid,
+        whole.jitter_p50_us,
+        whole.jitter_p99_us,
+        whole.jitter_max_us,
+        whole.deadline_misses
     );
     Ok(())
 }

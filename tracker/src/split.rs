@@ -8,10 +8,13 @@
 //! tauᵢ = uᵢ + kpᵢ·δqᵢ + kdᵢ·δdqᵢ, where uᵢ is the full law at the tracker's sample, makes the board's
 //! torque equal the full law at that sample; between samples the joint's own diagonal feedback runs
 //! at the board's rate on fresh encoder data, the rest (off-diagonal and base terms) is held.
-//! The commanded torque is then clamped to the joint's limit (`robot::TORQUE_LIMIT`).
+//! The full-law torque uᵢ is clamped to the joint's limit (`robot::TORQUE_LIMIT`) *before* the
+//! split; the feedforward may then exceed that limit (when the PD terms will cancel part of it)
+//! and is only kept inside the wire range. Clamping the feedforward instead would change the net
+//! torque whenever the joint error is large.
 
 use msgs::MotorCmd;
-use robot::wire::{KD_WIRE_MAX, KP_WIRE_MAX, MODE_SERVO};
+use robot::wire::{KD_WIRE_MAX, KP_WIRE_MAX, MODE_SERVO, TAU_WIRE_MAX};
 use robot::{NDX, NUM_MOTORS, NV, TORQUE_LIMIT};
 
 /// Column of joint `i`'s position in the gain chart.
@@ -30,8 +33,8 @@ pub fn split(u: &[f64; NUM_MOTORS], k: &[f64], dx: &[f64; NDX], q_ref: &[f64; NU
     std::array::from_fn(|i| {
         let kp = (-k[i * NDX + q_col(i)]).clamp(0.0, KP_WIRE_MAX);
         let kd = (-k[i * NDX + v_col(i)]).clamp(0.0, KD_WIRE_MAX);
-        let tau = u[i] + kp * dx[q_col(i)] + kd * dx[v_col(i)];
-        MotorCmd { q: q_ref[i], dq: dq_ref[i], tau: tau.clamp(-TORQUE_LIMIT, TORQUE_LIMIT), kp, kd, motor_mode: MODE_SERVO, _pad: [0; 7] }
+        let tau = u[i].clamp(-TORQUE_LIMIT, TORQUE_LIMIT) + kp * dx[q_col(i)] + kd * dx[v_col(i)];
+        MotorCmd { q: q_ref[i], dq: dq_ref[i], tau: tau.clamp(-TAU_WIRE_MAX, TAU_WIRE_MAX), kp, kd, motor_mode: MODE_SERVO, _pad: [0; 7] }
     })
 }
 
@@ -69,6 +72,17 @@ mod tests {
             assert_eq!(cmds[i].kp, 40.0 + i as f64);
             assert_eq!(cmds[i].kd, 2.0);
         }
+    }
+
+    #[test]
+    fn a_saturated_law_saturates_the_net_torque_not_the_feedforward() {
+        let mut k = vec![0.0; NUM_MOTORS * NDX];
+        k[q_col(0)] = -100.0;
+        // Large joint error: the full law asks for 100 N·m, the board gets the 33.5 N·m limit net.
+        let dx: [f64; NDX] = std::array::from_fn(|j| if j == q_col(0) { -1.0 } else { 0.0 });
+        let u: [f64; 12] = std::array::from_fn(|i| if i == 0 { 100.0 } else { 0.0 });
+        let cmds = split(&u, &k, &dx, &[0.0; 12], &[0.0; 12]);
+        assert!((board_torque(&cmds[0], -1.0, 0.0) - TORQUE_LIMIT).abs() < 1e-9);
     }
 
     #[test]

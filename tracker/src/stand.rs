@@ -40,6 +40,11 @@ pub struct StandConfig {
     pub q_joint_velocity: f64,
     /// Input weight per joint torque.
     pub r_torque: f64,
+    /// Weight on the tangential (x, y) ground-reaction forces, per N². The stance model holds the
+    /// feet bilaterally, so without this an LQR happily uses internal tangential forces, which a
+    /// lightly loaded foot cannot transmit: it slides. Penalising them keeps the gain
+    /// friction-friendly.
+    pub q_tangential_force: f64,
 }
 
 impl Default for StandConfig {
@@ -54,6 +59,7 @@ impl Default for StandConfig {
             q_base_angular_velocity: 50.0,
             q_joint_velocity: 1.0,
             r_torque: 0.05,
+            q_tangential_force: 3.0,
         }
     }
 }
@@ -97,9 +103,17 @@ fn step(model: &Model<f64>, data: &mut Data<f64>, q: &DVector<f64>, v: &DVector<
     Ok((q1, v1))
 }
 
-/// A (36×36) and B (36×12, columns = SDK motors) of the discrete stance step at (q, 0, τ), model
-/// tangent order, by central differences.
-fn linearise(model: &Model<f64>, data: &mut Data<f64>, map: &MotorMap, q: &DVector<f64>, tau: &DVector<f64>, dt: f64) -> Result<(DMatrix<f64>, DMatrix<f64>), StandError> {
+/// The stance step's linearisation: x⁺ = A δx + B δu and the contact forces λ = C δx + D δu.
+struct Linearisation {
+    a: DMatrix<f64>,
+    b: DMatrix<f64>,
+    c: DMatrix<f64>,
+    d: DMatrix<f64>,
+}
+
+/// A (36×36), B (36×12, columns = SDK motors) of the discrete stance step at (q, 0, τ), and C, D of
+/// the contact forces (12 rows: 3 per foot, world), model tangent order, by central differences.
+fn linearise(model: &Model<f64>, data: &mut Data<f64>, map: &MotorMap, q: &DVector<f64>, tau: &DVector<f64>, dt: f64) -> Result<Linearisation, StandError> {
     let nv = model.nv;
     let v0 = DVector::zeros(nv);
     let h = 1e-6;
@@ -107,16 +121,19 @@ fn linearise(model: &Model<f64>, data: &mut Data<f64>, map: &MotorMap, q: &DVect
         let mut qp = DVector::zeros(model.nq);
         dynamics::integrate(model, q, &dx.rows(0, nv).into_owned(), &mut qp).map_err(dyn_err)?;
         let vp = &v0 + dx.rows(nv, nv);
+        let force = stance_dynamics(model, data, &qp, &vp, &(tau + dtau), StanceSet::ALL4).map_err(dyn_err)?.force.clone();
         let (q1, v1) = step(model, data, &qp, &vp, &(tau + dtau), dt)?;
         let (q1n, _) = step(model, data, q, &v0, tau, dt)?;
-        let mut out = DVector::zeros(2 * nv);
+        let mut out = DVector::zeros(2 * nv + force.len());
+        out.rows_mut(2 * nv, force.len()).copy_from(&force);
         let mut dq = DVector::zeros(nv);
         dynamics::difference(model, &q1n, &q1, &mut dq).map_err(dyn_err)?;
         out.rows_mut(0, nv).copy_from(&dq);
         out.rows_mut(nv, nv).copy_from(&v1);
         Ok(out)
     };
-    let mut a = DMatrix::zeros(2 * nv, 2 * nv);
+    let nf = 3 * model.feet.len();
+    let mut ac = DMatrix::zeros(2 * nv + nf, 2 * nv);
     let zero_tau = DVector::zeros(nv);
     for j in 0..2 * nv {
         let mut dx = DVector::zeros(2 * nv);
@@ -124,9 +141,9 @@ fn linearise(model: &Model<f64>, data: &mut Data<f64>, map: &MotorMap, q: &DVect
         let plus = tangent_of(data, &dx, &zero_tau)?;
         dx[j] = -h;
         let minus = tangent_of(data, &dx, &zero_tau)?;
-        a.set_column(j, &((plus - minus) / (2.0 * h)));
+        ac.set_column(j, &((plus - minus) / (2.0 * h)));
     }
-    let mut b = DMatrix::zeros(2 * nv, NUM_MOTORS);
+    let mut bd = DMatrix::zeros(2 * nv + nf, NUM_MOTORS);
     let zero_dx = DVector::zeros(2 * nv);
     for i in 0..NUM_MOTORS {
         let mut dtau = DVector::zeros(nv);
@@ -134,24 +151,29 @@ fn linearise(model: &Model<f64>, data: &mut Data<f64>, map: &MotorMap, q: &DVect
         let plus = tangent_of(data, &zero_dx, &dtau)?;
         dtau[map.v_index(i)] = -h;
         let minus = tangent_of(data, &zero_dx, &dtau)?;
-        b.set_column(i, &((plus - minus) / (2.0 * h)));
+        bd.set_column(i, &((plus - minus) / (2.0 * h)));
     }
-    Ok((a, b))
+    Ok(Linearisation {
+        a: ac.rows(0, 2 * nv).into_owned(),
+        b: bd.rows(0, 2 * nv).into_owned(),
+        c: ac.rows(2 * nv, nf).into_owned(),
+        d: bd.rows(2 * nv, nf).into_owned(),
+    })
 }
 
-/// Finite-horizon discrete Riccati recursion; returns the gain at the first step
-/// (u = K δx, K = −(R + BᵀPB)⁻¹BᵀPA).
-pub fn riccati_gain(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f64>, steps: usize) -> Result<DMatrix<f64>, StandError> {
+/// Finite-horizon discrete Riccati recursion with a stage cost δxᵀQδx + 2δxᵀNδu + δuᵀRδu;
+/// returns the gain at the first step (u = K δx, K = −(R + BᵀPB)⁻¹(BᵀPA + Nᵀ)).
+pub fn riccati_gain(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f64>, n: &DMatrix<f64>, steps: usize) -> Result<DMatrix<f64>, StandError> {
     let mut p = q.clone();
     let mut k = DMatrix::zeros(b.ncols(), a.ncols());
     for _ in 0..steps {
         let bt_p = b.transpose() * &p;
         let quu = r + &bt_p * b;
-        let qux = &bt_p * a;
+        let qux = &bt_p * a + n.transpose();
         let chol = quu.cholesky().ok_or(StandError::Riccati)?;
         k = -chol.solve(&qux);
         let acl = a + b * &k;
-        p = q + k.transpose() * r * &k + acl.transpose() * &p * &acl;
+        p = q + k.transpose() * r * &k + n * &k + k.transpose() * n.transpose() + acl.transpose() * &p * &acl;
         p = (&p + p.transpose()) * 0.5;
     }
     Ok(k)
@@ -178,7 +200,7 @@ impl StandPlanner {
         let force = data.helpers.stand_force.clone();
         let mut tau_joints = tau.clone();
         tau_joints.rows_mut(0, 6).fill(0.0);
-        let (a, b) = linearise(&model, &mut data, &map, &q, &tau_joints, cfg.dt)?;
+        let lin = linearise(&model, &mut data, &map, &q, &tau_joints, cfg.dt)?;
         let nv = model.nv;
         let mut qd = DVector::zeros(2 * nv);
         for i in 0..3 {
@@ -191,9 +213,18 @@ impl StandPlanner {
             qd[i] = cfg.q_joint_position;
             qd[nv + i] = cfg.q_joint_velocity;
         }
-        let qm = DMatrix::from_diagonal(&qd);
-        let rm = DMatrix::from_diagonal_element(NUM_MOTORS, NUM_MOTORS, cfg.r_torque);
-        let k_model = riccati_gain(&a, &b, &qm, &rm, cfg.horizon_steps)?;
+        // Tangential force cost: S selects the x and y rows of each foot's force.
+        let mut s = DMatrix::zeros(2 * model.feet.len(), lin.c.nrows());
+        for f in 0..model.feet.len() {
+            s[(2 * f, 3 * f)] = 1.0;
+            s[(2 * f + 1, 3 * f + 1)] = 1.0;
+        }
+        let (sc, sd) = (&s * &lin.c, &s * &lin.d);
+        let w = cfg.q_tangential_force;
+        let qm = DMatrix::from_diagonal(&qd) + sc.transpose() * &sc * w;
+        let rm = DMatrix::from_diagonal_element(NUM_MOTORS, NUM_MOTORS, cfg.r_torque) + sd.transpose() * &sd * w;
+        let nm = sc.transpose() * &sd * w;
+        let k_model = riccati_gain(&lin.a, &lin.b, &qm, &rm, &nm, cfg.horizon_steps)?;
         let chart = Chart::new(&model, map);
         // Columns from model tangent order to the topics' chart (rows are SDK motors already).
         let mut k = vec![0.0; NUM_MOTORS * NDX];
