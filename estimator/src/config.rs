@@ -44,7 +44,9 @@ impl Default for KfConfig {
     }
 }
 
-/// Contact detection from foot force.
+/// Contact detection from foot force. Defaults: contact at 12.5 N, swing below 8 N — a standing
+/// A1 carries about 31 N per foot, and a swaying or pushed one can unload a side to ~10 N while the
+/// foot still holds.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, rename_all = "kebab-case", deny_unknown_fields)]
 pub struct ContactConfig {
@@ -63,7 +65,7 @@ pub struct ContactConfig {
 
 impl Default for ContactConfig {
     fn default() -> Self {
-        Self { force_offset_n: 10.0, force_ramp_n: 30.0, on_probability: 0.5, off_probability: 0.2, debounce_ms: 2.0 }
+        Self { force_offset_n: 5.0, force_ramp_n: 15.0, on_probability: 0.5, off_probability: 0.2, debounce_ms: 2.0 }
     }
 }
 

@@ -103,7 +103,7 @@ mod tests {
         }
         assert_eq!(d.mask(), 0b1111);
         // A force dip to p = 0.33 (between off 0.2 and on 0.5) keeps contact (hysteresis) ...
-        d.update(&[20.0; 4], 5 * ms);
+        d.update(&[10.0; 4], 5 * ms);
         assert_eq!(d.mask(), 0b1111);
         // ... and a 1 ms spike to zero is shorter than the debounce.
         d.update(&[0.0; 4], 6 * ms);
@@ -120,8 +120,8 @@ mod tests {
     #[test]
     fn probability_ramps_between_offset_and_ramp() {
         let d = det();
-        assert_eq!(d.probability(5.0), 0.0);
-        assert!((d.probability(25.0) - 0.5).abs() < 1e-12);
+        assert_eq!(d.probability(4.0), 0.0);
+        assert!((d.probability(12.5) - 0.5).abs() < 1e-12);
         assert_eq!(d.probability(100.0), 1.0);
     }
 }

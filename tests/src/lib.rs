@@ -88,3 +88,32 @@ pub fn last_json(out: &str) -> serde_json::Value {
         .find_map(|l| serde_json::from_str::<serde_json::Value>(l).ok().filter(|v| v.is_object()))
         .unwrap_or_else(|| panic!("no JSON object in output:\n{out}"))
 }
+
+/// Path of a workspace binary built next to this package's own (the README's test command builds
+/// every binary first: `cargo build --workspace --bins`).
+pub fn workspace_bin(name: &str) -> String {
+    // Test executables live in target/<profile>/deps/, binaries in target/<profile>/.
+    let exe = std::env::current_exe().expect("current exe");
+    let mut dir = exe.parent().expect("exe dir").to_path_buf();
+    if dir.ends_with("deps") {
+        dir.pop();
+    }
+    let p = dir.join(name);
+    assert!(p.is_file(), "{} is missing: run `cargo build --workspace --bins` before the tests", p.display());
+    p.display().to_string()
+}
+
+/// Write `text` to a temporary file named after `tag`; returns its path.
+pub fn temp_file(tag: &str, text: &str) -> std::path::PathBuf {
+    let p = std::env::temp_dir().join(format!("hqt_{}_{tag}", std::process::id()));
+    std::fs::write(&p, text).expect("write temp file");
+    p
+}
+
+/// The `HILQR_SUMMARY` object a process printed.
+pub fn summary_json(out: &str) -> serde_json::Value {
+    out.lines()
+        .rev()
+        .find_map(|l| l.strip_prefix("HILQR_SUMMARY ").and_then(|j| serde_json::from_str(j).ok()))
+        .unwrap_or_else(|| panic!("no HILQR_SUMMARY in output:\n{out}"))
+}

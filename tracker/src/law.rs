@@ -9,7 +9,10 @@
 //!   boundary knot;
 //! - **early** (the robot is already in the next segment's mode): follow the backward extension of
 //!   that segment, with the input and gains of its first knot;
-//! - **no segment has the robot's mode**: hold the last knot that matched.
+//! - **no segment has the robot's mode**: hold the last knot that matched — once the mismatch has
+//!   lasted [`MISMATCH_HOLD_AFTER_NS`] of robot time. A shorter flicker of one foot's contact flag
+//!   (a lightly loaded foot while swaying) keeps following the plan's own knot: freezing the
+//!   reference on every flicker stalls it and makes it jump when the flag returns.
 
 use dynamics::Model;
 use msgs::{EstimatedState, Knot, MotorCmd, TransitionKind, TransitionRecord, Trajectory, EXTENSION_KNOTS};
@@ -18,6 +21,9 @@ use robot::{NDX, NQ, NUM_MOTORS, NV, NX};
 use crate::chart::{Chart, QSdk, VSdk};
 use crate::split::split;
 use crate::stand::StandReference;
+
+/// How long an unexplained contact-mode mismatch must last before the last matching knot is held, ns.
+pub const MISMATCH_HOLD_AFTER_NS: u64 = 20_000_000;
 
 /// Which part of the plan the law followed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -60,6 +66,8 @@ pub struct TrackingLaw {
     model: Model<f64>,
     chart: Chart,
     last_matching: Option<Held>,
+    /// Robot time at which the current unexplained mismatch began.
+    mismatch_since: Option<u64>,
 }
 
 fn split_x(x: &[f64; NX]) -> (QSdk, VSdk) {
@@ -82,7 +90,7 @@ impl TrackingLaw {
     /// A law over `model` (the A1).
     pub fn new(model: Model<f64>, map: dynamics::MotorMap) -> Self {
         let chart = Chart::new(&model, map);
-        Self { model, chart, last_matching: None }
+        Self { model, chart, last_matching: None, mismatch_since: None }
     }
 
     fn apply(&mut self, q_ref: &QSdk, v_ref: &VSdk, u_ref: &[f64; NUM_MOTORS], k: &[f64], est: &EstimatedState) -> ([MotorCmd; NUM_MOTORS], [f64; NDX]) {
@@ -110,7 +118,11 @@ impl TrackingLaw {
         let t_rel = (t - plan.t0_robot_ns) as f64 * 1e-9;
         let m_est = est.contact_mask;
         let kn = &knots[k];
-        let (q_ref, v_ref, ref_knot, following) = if kn.contact_mask == m_est {
+        let matches = kn.contact_mask == m_est;
+        if matches {
+            self.mismatch_since = None;
+        }
+        let (q_ref, v_ref, ref_knot, following) = if matches {
             let in_segment = k + 1 < knots.len()
                 && knots[k + 1].contact_mask == kn.contact_mask
                 && !plan.transitions().iter().any(|tr| tr.knot_index as usize == k);
@@ -128,8 +140,10 @@ impl TrackingLaw {
         } else if let Some((q, v, j)) = self.early(plan, knots, t_rel, m_est, k) {
             (q, v, j, Following::BackwardExtension)
         } else {
+            let since = *self.mismatch_since.get_or_insert(t);
             match self.last_matching.filter(|h| h.trajectory_id == plan.trajectory_id) {
-                Some(h) => (h.q, h.v, h.knot, Following::LastMatching),
+                Some(h) if t.saturating_sub(since) >= MISMATCH_HOLD_AFTER_NS => (h.q, h.v, h.knot, Following::LastMatching),
+                Some(_) => (kn.q, kn.v, k, Following::Nominal),
                 None => (kn.q, kn.v, k, Following::LastMatching),
             }
         };

@@ -161,6 +161,8 @@ fn run(prefix: &str, cfg: &TrackerConfig, poll: bool, ground_truth: bool) -> Res
     let mut last_stats = Instant::now();
     let mut reject_log = RateLimiter::new(Duration::from_secs(1));
     let (mut ticks, mut plan_ticks, mut damping_ticks) = (0u64, 0u64, 0u64);
+    // Plan ticks by what the law followed: nominal, forward ext., backward ext., last matching.
+    let mut following = [0u64; 4];
     let (mut reported_lost, mut reported_invalid) = (0u64, 0u64);
     let mut silent_logged = false;
     info!(prefix, "tracker running");
@@ -255,7 +257,14 @@ fn run(prefix: &str, cfg: &TrackerConfig, poll: bool, ground_truth: bool) -> Res
             }
             Mode::Track => {
                 plan_ticks += 1;
-                out.expect("tracked").motors
+                let o = out.expect("tracked");
+                following[match o.following {
+                    Following::Nominal => 0,
+                    Following::ForwardExtension => 1,
+                    Following::BackwardExtension => 2,
+                    _ => 3,
+                }] += 1;
+                o.motors
             }
             Mode::Stand => {
                 traj_id = 0;
@@ -297,12 +306,16 @@ fn run(prefix: &str, cfg: &TrackerConfig, poll: bool, ground_truth: bool) -> Res
     run_jitter.flush_into(&mut whole);
     info!(ticks, plan_ticks, damping_ticks, "tracker stopping");
     println!(
-        "HILQR_SUMMARY {{\"ticks\":{ticks},\"plan_ticks\":{plan_ticks},\"damping_ticks\":{damping_ticks},\"invalid_trajectories\":{},\"tick_p50_us\":{:.1},\"tick_p99_us\":{:.1},\"tick_max_us\":{:.1},\"deadline_misses\":{}}}",
+        "HILQR_SUMMARY {{\"ticks\":{ticks},\"plan_ticks\":{plan_ticks},\"damping_ticks\":{damping_ticks},\"invalid_trajectories\":{},\"tick_p50_us\":{:.1},\"tick_p99_us\":{:.1},\"tick_max_us\":{:.1},\"deadline_misses\":{},\"following\":{{\"nominal\":{},\"forward_extension\":{},\"backward_extension\":{},\"last_matching\":{}}}}}",
         plan_sub.stats().invalid,
         whole.jitter_p50_us,
         whole.jitter_p99_us,
         whole.jitter_max_us,
-        whole.deadline_misses
+        whole.deadline_misses,
+        following[0],
+        following[1],
+        following[2],
+        following[3]
     );
     Ok(())
 }

@@ -60,7 +60,8 @@ impl SwayPlanner {
         std::array::from_fn(|i| q[self.chart.map().q_index(i)])
     }
 
-    /// Fill `t` with a sway y(t) = A sin(2π (t − t_phase)/T) from robot time `t0_ns`.
+    /// Fill `t` with a sway y(t) = a(t)·sin(2π (t − t_phase)/T) from robot time `t0_ns`, the
+    /// amplitude a(t) ramping from 0 to A over the first period.
     #[allow(clippy::too_many_arguments)]
     pub fn fill(&mut self, t: &mut Trajectory, t0_ns: u64, phase0_ns: u64, amplitude: f64, period_s: f64, knots: usize, dt: f64, id: u64) {
         t.trajectory_id = id;
@@ -72,8 +73,11 @@ impl SwayPlanner {
         let w = 2.0 * std::f64::consts::PI / period_s;
         for k in 0..knots {
             let tk = (t0_ns.saturating_sub(phase0_ns)) as f64 * 1e-9 + k as f64 * dt;
-            let y = amplitude * (w * tk).sin();
-            let vy = amplitude * w * (w * tk).cos();
+            // y = a(t)·sin(ωt) with the amplitude ramped in over the first period, so the plan
+            // starts at rest where the robot stands.
+            let (ramp, dramp) = if tk < period_s { (tk / period_s, 1.0 / period_s) } else { (1.0, 0.0) };
+            let y = amplitude * ramp * (w * tk).sin();
+            let vy = amplitude * (ramp * w * (w * tk).cos() + dramp * (w * tk).sin());
             let h = 1e-4;
             let j0 = self.joints_for(y);
             let j1 = self.joints_for(y + vy * h);

@@ -94,7 +94,11 @@ fn an_unmatched_mode_holds_the_last_matching_knot_and_the_plan_expires() {
     let p = plan();
     let mut law = law();
     let _ = law.track(&p, &estimate(0.045, 0b1111, &p.knots[0].q)).unwrap(); // knot 2 matches
+    // A flicker shorter than the hold delay keeps following the plan's knot ...
     let o = law.track(&p, &estimate(0.05, 0b0011, &p.knots[0].q)).unwrap();
+    assert_eq!(o.following, Following::Nominal);
+    // ... a mismatch that lasts holds the last matching knot.
+    let o = law.track(&p, &estimate(0.071, 0b0011, &p.knots[0].q)).unwrap();
     assert_eq!(o.following, Following::LastMatching);
     assert!((o.error[0] + 0.002).abs() < 1e-9, "holds knot 2: {}", o.error[0]);
     assert!(law.track(&p, &estimate(0.25, 0b1110, &p.knots[0].q)).is_none(), "past the last knot");
@@ -128,5 +132,46 @@ fn the_sway_plan_keeps_the_feet_in_place_and_is_a_valid_trajectory() {
     assert!((t.knots[0].q[1] - t.knots[25].q[1]).abs() > 1e-3, "the base moves");
     for leg in 0..4 {
         assert!((feet[0][leg] - feet[1][leg]).norm() < 1e-6, "foot {leg} moved");
+    }
+}
+
+#[test]
+fn a_plan_made_of_the_stand_reference_commands_exactly_what_the_stand_does() {
+    let sp = StandPlanner::new(&StandConfig::default()).unwrap();
+    let stand = sp.anchored(0.0, 0.0, 0.0);
+    let mut sway = tracker::sway::SwayPlanner::new(stand.clone()).unwrap();
+    let mut t = Trajectory::new_boxed();
+    // Zero amplitude: every knot is the stand reference.
+    sway.fill(&mut t, 1_000_000_000, 1_000_000_000, 0.0, 2.0, 64, 0.02, 1);
+    let mut q = stand.q;
+    q[1] += 0.01; // the robot is 1 cm off to the left
+    q[8] += 0.05;
+    let e = estimate(0.013, 0b1111, &q);
+    let mut law = law();
+    let a = law.track(&t, &e).unwrap();
+    let b = law.stand(&stand, &e);
+    for i in 0..12 {
+        assert!((a.motors[i].tau - b.motors[i].tau).abs() < 1e-9, "motor {i}: {} vs {}", a.motors[i].tau, b.motors[i].tau);
+        assert_eq!(a.motors[i].q, b.motors[i].q);
+    }
+}
+
+#[test]
+fn on_a_sway_plan_a_robot_exactly_on_the_reference_has_zero_tracking_error() {
+    let sp = StandPlanner::new(&StandConfig::default()).unwrap();
+    let stand = sp.anchored(0.0, 0.0, 0.0);
+    let mut sway = tracker::sway::SwayPlanner::new(stand.clone()).unwrap();
+    let mut t = Trajectory::new_boxed();
+    sway.fill(&mut t, 1_000_000_000, 1_000_000_000, 0.02, 4.0, 64, 0.02, 1);
+    let mut law = law();
+    for k in [0usize, 5, 30] {
+        let kn = &t.knots[k];
+        let mut e = EstimatedState::default();
+        e.robot_time_ns = 1_000_000_000 + (k as u64) * 20_000_000;
+        e.contact_mask = 0b1111;
+        e.set_from_qv(&kn.q, &kn.v);
+        let o = law.track(&t, &e).unwrap();
+        let err: f64 = o.error.iter().map(|x| x.abs()).fold(0.0, f64::max);
+        assert!(err < 1e-9, "knot {k}: max |x ⊖ x_ref| = {err}, {:?}", &o.error[..8]);
     }
 }

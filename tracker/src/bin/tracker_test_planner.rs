@@ -1,7 +1,9 @@
-//! Test planner: publishes a body-sway Trajectory (re-planned every 50 ms from the newest
-//! estimate's robot time) for `--sway-s` seconds, then either stops (`--then stop`: the tracker
-//! must fall back to standing) or publishes corrupted plans (`--then corrupt`: NaN in a gain; the
-//! tracker must reject them and keep the last good one). Prints a JSON line at the end.
+//! Test planner: publishes a body-sway Trajectory (re-planned every 50 ms of robot time from the
+//! newest estimate) for `--sway-s` seconds of robot time, then for `--then-s` more either stops
+//! (`--then stop`: the tracker must fall back to standing) or publishes corrupted plans
+//! (`--then corrupt`: NaN in a gain; the tracker must reject them and keep the last good one).
+//! Everything is timed in robot time, so it works against a lock-step simulator running faster or
+//! slower than the wall clock. Prints a JSON line at the end.
 
 use std::time::{Duration, Instant};
 
@@ -52,19 +54,29 @@ fn main() {
     };
     let stand = StandPlanner::new(&StandConfig::default()).expect("stand").anchored(first.base_position[0], first.base_position[1], yaw);
     let mut sway = SwayPlanner::new(stand).expect("sway");
+    // The sway starts (at rest, amplitude ramping in) with the first plan.
     let phase0 = first.robot_time_ns;
     let (mut sent, mut corrupt_sent, mut id) = (0u64, 0u64, 0u64);
     let mut latest_t = first.robot_time_ns;
-    let t_start = Instant::now();
+    let mut last_plan_t: Option<u64> = None;
+    let mut last_progress = Instant::now();
     loop {
-        std::thread::sleep(Duration::from_millis(50));
+        let _ = est.wait(Duration::from_millis(5));
         if let Some(e) = est.latest().expect("receive") {
             latest_t = e.robot_time_ns;
+            last_progress = Instant::now();
         }
-        let elapsed = t_start.elapsed().as_secs_f64();
+        if last_progress.elapsed() > Duration::from_secs(5) {
+            break; // the robot stopped
+        }
+        let elapsed = (latest_t - phase0) as f64 * 1e-9;
         if elapsed > a.sway_s + a.then_s {
             break;
         }
+        if last_plan_t.is_some_and(|t| latest_t < t + 50_000_000) {
+            continue;
+        }
+        last_plan_t = Some(latest_t);
         let corrupt = elapsed > a.sway_s;
         if corrupt && a.then == Then::Stop {
             continue;
@@ -84,5 +96,11 @@ fn main() {
             sent += 1;
         }
     }
-    println!("{{\"sent\":{sent},\"corrupt_sent\":{corrupt_sent},\"last_good_id\":{}}}", id - corrupt_sent);
+    println!(
+        "{{\"sent\":{sent},\"corrupt_sent\":{corrupt_sent},\"last_good_id\":{},\"phase0_ns\":{phase0},\"anchor_y\":{},\"amplitude\":{},\"period_s\":{}}}",
+        id - corrupt_sent,
+        first.base_position[1],
+        a.amplitude,
+        a.period_s
+    );
 }
