@@ -184,3 +184,44 @@ fn killing_the_estimator_makes_the_tracker_damp() {
     stack.estimator = None;
     let _ = finish(stack, Duration::from_secs(30));
 }
+
+#[test]
+fn the_estimator_process_tracks_ground_truth_while_standing_under_noise() {
+    let _g = serial();
+    let prefix = unique_prefix("estgt");
+    let sc = scenario("estgt", "name = \"stand\"\nduration-s = 5.0\nseed = 6\n[noise]\nenabled = true\n");
+    let stack = start(&prefix, &sc, "lock-step");
+    let bus = Bus::new(&prefix, "estgt_test").unwrap();
+    let mut est = bus.subscriber::<msgs::EstimatedState>(64).unwrap();
+    let mut truth = bus.subscriber::<GroundTruth>(64).unwrap();
+    let mut by_time = std::collections::HashMap::new();
+    let (mut sq, mut n, mut max_h) = (0.0, 0usize, 0.0f64);
+    let start_t = Instant::now();
+    while start_t.elapsed() < Duration::from_secs(60) {
+        let _ = est.wait(Duration::from_millis(10));
+        while let Some(g) = truth.receive().unwrap() {
+            by_time.insert(g.state.robot_time_ns, (g.state.base_position[2], g.state.base_linear_velocity_world));
+        }
+        let mut last_t = 0;
+        while let Some(e) = est.receive().unwrap() {
+            last_t = e.robot_time_ns;
+            if e.robot_time_ns < 1_000_000_000 {
+                continue; // the filter's first second
+            }
+            if let Some((z, v)) = by_time.get(&e.robot_time_ns) {
+                max_h = max_h.max((e.base_position[2] - z).abs());
+                sq += (0..3).map(|k| (e.base_linear_velocity_world[k] - v[k]).powi(2)).sum::<f64>();
+                n += 1;
+            }
+        }
+        if last_t >= 4_900_000_000 {
+            break;
+        }
+    }
+    let _ = finish(stack, Duration::from_secs(30));
+    let rms = (sq / n.max(1) as f64).sqrt();
+    eprintln!("estimator vs ground truth over {n} paired samples: height error max {max_h:.5} m, velocity RMS {rms:.5} m/s");
+    assert!(n > 1000, "paired samples: {n}");
+    assert!(max_h <= 0.005, "height error {max_h}");
+    assert!(rms <= 0.02, "velocity RMS {rms}");
+}
