@@ -125,7 +125,7 @@ fn main() {
                     let _ = rec.flush();
                     last_flush = Instant::now();
                 }
-                std::thread::sleep(Duration::from_millis(1));
+                std::thread::sleep(Duration::from_micros(500));
             }
             let _ = capture.drain(&mut rec);
             let lost = capture.lost();

@@ -41,6 +41,15 @@ fn bounds(p: &Panel) -> Option<(f64, f64, f64, f64)> {
     Some((b.0, b.1.max(b.0 + 1e-6), b.2 - pad, b.3 + pad))
 }
 
+/// Most points drawn per curve: longer series are decimated (every n-th sample), which keeps a
+/// 10 s run at 1 kHz readable and the SVG small.
+const MAX_POINTS: usize = 2000;
+
+fn decimated(points: &[(f64, f64)]) -> impl Iterator<Item = (f64, f64)> + '_ {
+    let step = points.len().div_ceil(MAX_POINTS).max(1);
+    points.iter().copied().step_by(step)
+}
+
 fn line_plot(path: &Path, title: &str, panels: &[Panel]) -> PlotResult<()> {
     let root = SVGBackend::new(path, (1000, 260 * panels.len() as u32)).into_drawing_area();
     root.fill(&WHITE)?;
@@ -57,7 +66,7 @@ fn line_plot(path: &Path, title: &str, panels: &[Panel]) -> PlotResult<()> {
         for (i, c) in p.curves.iter().enumerate() {
             let col = PALETTE[i % PALETTE.len()];
             chart
-                .draw_series(LineSeries::new(c.points.iter().copied(), col.stroke_width(2)))?
+                .draw_series(LineSeries::new(decimated(&c.points), col.stroke_width(2)))?
                 .label(c.label.clone())
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2)));
         }
@@ -123,8 +132,12 @@ fn gait_diagram(path: &Path, est: &[Box<EstimatedState>], gt: &[EstimatedState])
     chart
         .configure_mesh()
         .disable_y_mesh()
-        .y_labels(rows.len())
-        .y_label_formatter(&|y| labels.get((n - y - 0.5).round() as usize).cloned().unwrap_or_default())
+        .y_labels(4 * rows.len() + 1)
+        .y_label_formatter(&|y| {
+            // Label only the tick nearest each row's centre (row i spans n−i−1 .. n−i).
+            let idx = n - y - 0.5;
+            if (idx - idx.round()).abs() < 0.13 { labels.get(idx.round() as usize).cloned().unwrap_or_default() } else { String::new() }
+        })
         .x_desc("robot time [s]")
         .draw()?;
     for (i, (_, samples)) in rows.iter().enumerate() {

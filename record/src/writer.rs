@@ -54,6 +54,8 @@ impl McapRecorder {
         let mut writer = mcap::WriteOptions::new()
             .profile("hilqr")
             .compression(Some(mcap::Compression::Zstd))
+            // Level 1: the recorder must keep up with 1 kHz topics (and faster lock-step runs).
+            .compression_level(1)
             .chunk_size(Some(chunk_size))
             .create(BufWriter::new(file))
             .map_err(|e| err(&e))?;

@@ -58,9 +58,11 @@ macro_rules! topic {
     };
 }
 
-topic!(LowState, "hilqr/low_state", 1, 64);
-topic!(LowCmd, "hilqr/low_cmd", 2, 64);
-topic!(EstimatedState, "hilqr/estimated_state", 2, 64);
+// The 1 kHz topics allow 256-sample buffers so a recorder can absorb a compression stall of a
+// quarter second (a lock-step simulator may run several times faster than real time).
+topic!(LowState, "hilqr/low_state", 1, 256);
+topic!(LowCmd, "hilqr/low_cmd", 2, 256);
+topic!(EstimatedState, "hilqr/estimated_state", 2, 256);
 topic!(Trajectory, "hilqr/trajectory", 2, 8);
 topic!(LoopStats, "hilqr/loop_stats", 16, 64);
 topic!(ScenarioEvent, "hilqr/scenario_event", 2, 64);
@@ -69,7 +71,7 @@ topic!(OperatorCommand, "hilqr/operator_command", 4, 16);
 impl Topic for GroundTruth {
     const SERVICE: &'static str = "hilqr/ground_truth";
     const MAX_PUBLISHERS: usize = 1;
-    const SUBSCRIBER_MAX_BUFFER: usize = 64;
+    const SUBSCRIBER_MAX_BUFFER: usize = 256;
     fn header(&self) -> &Header {
         &self.state.header
     }
