@@ -2,7 +2,7 @@
 //! (sim's `NoiseProfile`): the bounds of the issue. A filter with a wrong frame, a wrong sign in a
 //! measurement or a bad contact trust would miss them by orders of magnitude.
 
-#[path = "../examples/eval_harness.rs"]
+#[path = "../examples/estimator_eval/harness.rs"]
 mod harness;
 
 #[test]

@@ -74,14 +74,14 @@ fn a_lateral_push_of_half_a_metre_per_second_is_rejected() {
 /// seen over time, and the sway tracking error (RMS, m) measured on the ground truth.
 fn sway_run(then: &str) -> (serde_json::Value, Vec<(f64, u64)>, f64, serde_json::Value) {
     let prefix = unique_prefix(&format!("sway_{then}"));
-    let sc = scenario(&format!("sway_{then}"), "name = \"sway\"\nduration-s = 9.0\nseed = 4\n");
+    let sc = scenario(&format!("sway_{then}"), "name = \"sway\"\nduration-s = 11.0\nseed = 4\n");
     let stack = start(&prefix, &sc, "lock-step");
     let bus = Bus::new(&prefix, "sway_test").unwrap();
     let mut cmds = bus.subscriber::<LowCmd>(64).unwrap();
     let mut truth = bus.subscriber::<GroundTruth>(64).unwrap();
     let planner = ChildGuard::spawn(
         &workspace_bin(PLANNER),
-        &["--prefix", &prefix, "--amplitude", "0.005", "--period-s", "4.0", "--sway-s", "4.0", "--then", then, "--then-s", "2.0"],
+        &["--prefix", &prefix, "--amplitude", "0.02", "--period-s", "4.0", "--sway-s", "6.0", "--then", then, "--then-s", "2.0"],
     );
     let (mut ids, mut ys) = (Vec::new(), Vec::new());
     let start = Instant::now();
@@ -93,7 +93,7 @@ fn sway_run(then: &str) -> (serde_json::Value, Vec<(f64, u64)>, f64, serde_json:
         while let Some(g) = truth.receive().unwrap() {
             ys.push((g.state.robot_time_ns, g.state.base_position[1]));
         }
-        if ids.last().is_some_and(|l| l.0 > 8.5) {
+        if ids.last().is_some_and(|l| l.0 > 10.5) {
             break;
         }
     }
@@ -127,11 +127,9 @@ fn a_sway_plan_is_tracked_then_the_tracker_falls_back_to_standing_when_the_plann
     let (report, ids, rms, verdict) = sway_run("stop");
     eprintln!("sway/stop: rms {rms:.4} m, planner {report}, verdict {verdict}");
     assert_eq!(verdict["fell"], false);
-    // Stated bound: following a ±5 mm sway of period 4 s, the base stays within 2 cm RMS of it.
-    // This is loose on purpose: the stand gains track a moving reference poorly (the response
-    // lags and overshoots the sway several times over; see the tracker's notes), and the bound
-    // catches a tracker that diverges or ignores the plan, not a well-tuned one.
-    assert!(rms < 0.02, "sway tracking error {rms} m");
+    // Stated bound: following a ±2 cm sway of period 4 s (amplitude ramped in over the first
+    // period), the base stays within 1 cm RMS of it.
+    assert!(rms < 0.01, "sway tracking error {rms} m");
     assert!(verdict["max_lateral_dev_m"].as_f64().unwrap() < 0.05, "{verdict}");
     // After the planner stops, the plan expires and the commands carry no trajectory (stand).
     let last = ids.last().unwrap();

@@ -1,7 +1,8 @@
 //! A body-sway plan for tests and demos: the base sways sideways with the feet where they stand,
-//! joints from numerical leg IK, input and gains from the stand reference.
+//! joints from numerical leg IK, gravity-compensating torques at each knot's pose, gains from the
+//! stand reference.
 
-use dynamics::{foot_jacobians, foot_positions, Data, Model, MotorMap};
+use dynamics::{foot_jacobians, foot_positions, stand_torques, Data, Model, MotorMap, StanceSet};
 use msgs::Trajectory;
 use nalgebra::{DVector, Matrix3, Vector3};
 use robot::{NDX, NUM_LEGS, NUM_MOTORS, NV};
@@ -93,7 +94,13 @@ impl SwayPlanner {
             for i in 0..NUM_MOTORS {
                 kn.v[6 + i] = (j1[i] - j0[i]) / h;
             }
-            kn.u = self.stand.u;
+            // Gravity-compensating torques at this knot's pose: a plan's input must be consistent
+            // with its states, or the feedback has to hold the offset (and, where the lateral
+            // stiffness is close to gravity's negative stiffness, amplifies the motion).
+            let mut qm = DVector::zeros(self.model.nq);
+            self.chart.q_to_model(&kn.q, &mut qm);
+            let tau = stand_torques(&self.model, &mut self.data, &qm, StanceSet::ALL4).expect("stand torques");
+            kn.u = std::array::from_fn(|i| tau[self.chart.map().v_index(i)]);
             kn.k[..NUM_MOTORS * NDX].copy_from_slice(&self.stand.k);
             kn.grf = self.stand.grf;
             kn.contact_mask = 0b1111;

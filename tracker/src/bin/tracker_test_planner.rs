@@ -32,6 +32,15 @@ struct Args {
     then: Then,
     #[arg(long, default_value_t = 1.0)]
     then_s: f64,
+    /// Tracker-style TOML whose `[stand]` table sets the gains put into the plans.
+    #[arg(long)]
+    config: Option<std::path::PathBuf>,
+}
+
+#[derive(serde::Deserialize, Default)]
+#[serde(default, rename_all = "kebab-case")]
+struct GainFile {
+    stand: StandConfig,
 }
 
 fn main() {
@@ -52,7 +61,11 @@ fn main() {
         let q = first.base_orientation_xyzw;
         (2.0 * (q[3] * q[2] + q[0] * q[1])).atan2(1.0 - 2.0 * (q[1] * q[1] + q[2] * q[2]))
     };
-    let stand = StandPlanner::new(&StandConfig::default()).expect("stand").anchored(first.base_position[0], first.base_position[1], yaw);
+    let cfg = match &a.config {
+        Some(p) => toml::from_str::<GainFile>(&std::fs::read_to_string(p).expect("read config")).expect("config").stand,
+        None => StandConfig::default(),
+    };
+    let stand = StandPlanner::new(&cfg).expect("stand").anchored(first.base_position[0], first.base_position[1], yaw);
     let mut sway = SwayPlanner::new(stand).expect("sway");
     // The sway starts (at rest, amplitude ramping in) with the first plan.
     let phase0 = first.robot_time_ns;

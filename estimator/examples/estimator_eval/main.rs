@@ -2,7 +2,7 @@
 //!
 //! `cargo run --release -p estimator --example estimator_eval -- --json`
 
-#[path = "eval_harness.rs"]
+#[path = "harness.rs"]
 mod harness;
 
 fn main() {
