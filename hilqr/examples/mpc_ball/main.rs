@@ -48,6 +48,15 @@ struct Args {
     /// Multiplies the tracking weights Q and Q_N (default 1).
     #[arg(long)]
     q_scale: Option<f64>,
+    /// Velocity weight of Q relative to height (default 0.01).
+    #[arg(long)]
+    q_velocity: Option<f64>,
+    /// Do not divide the post-impact Q by e².
+    #[arg(long)]
+    no_e2_scaling: bool,
+    /// Longest timing error an extension bridges [s] (default 0.1).
+    #[arg(long)]
+    max_extension: Option<f64>,
     /// Skip the line-search timing.
     #[arg(long)]
     no_bench: bool,
@@ -88,6 +97,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
         if let Some(q) = args.q_scale {
             c.q_scale = q;
+        }
+        if let Some(q) = args.q_velocity {
+            c.q_velocity = q;
+        }
+        if args.no_e2_scaling {
+            c.post_impact_scaling = false;
+        }
+        if let Some(m) = args.max_extension {
+            c.max_extension = m;
         }
         if let Some(s) = args.steps {
             c.steps = s;

@@ -56,9 +56,15 @@ pub fn vi_a_weights_for(target: &Trajectory<BallMode, 2, 1>) -> TrackingWeights<
 
 /// [`vi_a_weights_for`] with Q and Q_N multiplied by `q_scale`.
 pub fn vi_a_weights_scaled(target: &Trajectory<BallMode, 2, 1>, q_scale: f64) -> TrackingWeights<2, 1> {
-    let e2 = BouncingBall::default().restitution.powi(2);
-    let q = Matrix2::new(1.0, 0.0, 0.0, 0.01) * q_scale;
-    let qn = Matrix2::new(10.0, 0.0, 0.0, 0.1) * q_scale;
+    vi_a_weights_with(target, q_scale, 0.01, true)
+}
+
+/// The VI-A weights with Q = q_scale·diag(1, `q_velocity`), Q_N = 10·Q, and the post-impact
+/// division by e² on or off (`post_impact_scaling`).
+pub fn vi_a_weights_with(target: &Trajectory<BallMode, 2, 1>, q_scale: f64, q_velocity: f64, post_impact_scaling: bool) -> TrackingWeights<2, 1> {
+    let e2 = if post_impact_scaling { BouncingBall::default().restitution.powi(2) } else { 1.0 };
+    let q = Matrix2::new(1.0, 0.0, 0.0, q_velocity) * q_scale;
+    let qn = Matrix2::new(10.0, 0.0, 0.0, 10.0 * q_velocity) * q_scale;
     let impact = target.all_events().find(|(_, e)| e.from == BallMode::Falling).map_or(usize::MAX, |(k, _)| k);
     let post = |i: usize| i > impact;
     TrackingWeights {
@@ -97,6 +103,12 @@ pub struct BallMpcConfig {
     pub time_budget: Option<Duration>,
     /// Multiplies Q and Q_N of [`vi_a_weights_for`].
     pub q_scale: f64,
+    /// Velocity weight of Q relative to the height weight (ours: 0.01).
+    pub q_velocity: f64,
+    /// Divide the post-impact Q and Q_N by e² (ours: on).
+    pub post_impact_scaling: bool,
+    /// Longest timing error bridged by an extension, s (ours: 0.1; `f64::INFINITY`: always).
+    pub max_extension: f64,
 }
 
 impl BallMpcConfig {
@@ -113,6 +125,9 @@ impl BallMpcConfig {
             max_iterations: 100,
             time_budget: None,
             q_scale: 1.0,
+            q_velocity: 0.01,
+            post_impact_scaling: true,
+            max_extension: 0.1,
         }
     }
 }
@@ -197,7 +212,9 @@ pub fn run_ball_mpc(
     settings.solver.line_search = cfg.line_search;
     settings.solver.max_iterations = cfg.max_iterations;
     settings.solver.time_budget = cfg.time_budget;
-    let mut mpc = Mpc::new(ball, reference.clone(), vi_a_weights_scaled(reference.trajectory(), cfg.q_scale), settings)?;
+    settings.max_extension = cfg.max_extension;
+    let weights = vi_a_weights_with(reference.trajectory(), cfg.q_scale, cfg.q_velocity, cfg.post_impact_scaling);
+    let mut mpc = Mpc::new(ball, reference.clone(), weights, settings)?;
     mpc.solver_mut().set_thread_pool(pool);
     let target = reference.trajectory().clone();
     let dt = target.dt;
