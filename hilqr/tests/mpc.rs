@@ -34,10 +34,25 @@ fn vi_a_with_the_hybrid_cost_update_every_step_converges_and_without_it_many_do_
     // Without the update the horizon's cost is dominated by the impact-timing mismatch.
     let peak_cost = |r: &hilqr::systems::ball_mpc::BallMpcRun| r.solves[450..600].iter().map(|s| s.cost).fold(0.0, f64::max);
     assert!(peak_cost(&without) > 5.0 * peak_cost(&with), "{} vs {}", peak_cost(&without), peak_cost(&with));
-    // The closed loop ends near the target (at rest at 2.5 m) after 1 s; the loose weights
-    // leave about 0.2 m.
+    // The closed loop ends on the target's own end state after 1 s.
     let end = with.xs[1000];
-    assert!((end[0] - 2.5).abs() < 0.25 && end[1].abs() < 0.5, "{end:?}");
+    let target_end = reference.trajectory().xs[1000];
+    assert!((end[0] - target_end[0]).abs() < 0.05 && (end[1] - target_end[1]).abs() < 0.2, "{end:?} vs {target_end:?}");
+}
+
+#[test]
+fn vi_a_without_the_hybrid_cost_update_the_peak_input_near_the_impact_is_larger() {
+    // Fig. 8: without the update the gradient of the mismatched knots (ball still falling,
+    // target already rising) drives the plan to flip the velocity before the impact.
+    let reference = vi_a_reference().expect("target");
+    let with = run_ball_mpc(&BallMpcConfig::vi_a(true), &reference, None).expect("run");
+    let without = run_ball_mpc(&BallMpcConfig::vi_a(false), &reference, None).expect("run");
+    let (p_with, p_without) = (with.peak_input_near_impact(0.1), without.peak_input_near_impact(0.1));
+    assert!(p_without > 2.0 * p_with, "peak |u| within ±0.1 s of the impact: without {p_without} N, with {p_with} N");
+    // Before the impact enters the horizon both variants apply the same inputs (the update only
+    // changes knots whose mode differs from the target's).
+    let entry = (with.target_impact / with.target.dt) as usize - BallMpcConfig::vi_a(true).horizon;
+    assert_eq!(with.us[..entry - 5], without.us[..entry - 5]);
 }
 
 fn parallel_settings(selection: LineSearchSelection, extras: bool) -> LineSearchSettings {

@@ -24,7 +24,7 @@ struct Args {
     /// Write the Fig. 8-like SVGs into this folder.
     #[arg(long)]
     out: Option<PathBuf>,
-    /// MPC horizon (knots of 1 ms). Default: ours for VI-A (200).
+    /// MPC horizon (knots of 1 ms). Default: ours for VI-A (50).
     #[arg(long)]
     horizon: Option<usize>,
     /// Perturbed initial height [m] (default 4.5; the target starts at 4).
@@ -158,11 +158,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         plot::fig8(&dir.join("mpc_ball_fig8.svg"), &without, &with)?;
         println!("wrote {}", dir.join("mpc_ball_fig8.svg").display());
     }
-    if args.no_bench {
-        return Ok(());
-    }
-    let ls = bench::line_search_timing(args.reps)?;
-    println!(
+    let ls = if args.no_bench { serde_json::Value::Null } else { bench::line_search_timing(args.reps)? };
+    if !args.no_bench {
+        println!(
         "line search ({}): {} candidates, rollout {:.0} µs each; serial {:.3} ms, parallel (2 threads) {:.3} ms, speedup {:.2}; load average {}",
         ls["system"].as_str().unwrap_or(""),
         ls["candidates"],
@@ -171,7 +169,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ls["parallel_ms"].as_f64().unwrap_or(f64::NAN),
         ls["speedup"].as_f64().unwrap_or(f64::NAN),
         ls["load_average"].as_str().unwrap_or("?"),
-    );
+        );
+    }
     if args.json {
         let out = json!({
             "horizon": cfg_with.horizon,

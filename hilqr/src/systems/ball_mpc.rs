@@ -46,10 +46,15 @@ pub fn vi_a_reference() -> Result<HybridReference<BallMode, 2, 1>, MpcError> {
     Ok(HybridReference::new(&ball, &IntegratorSettings::default(), traj, Input::<1>::new(ball.mass * ball.gravity), 8)?)
 }
 
-/// Our VI-A weights (the paper gives none): per knot Q = diag(1, 0.01), R = 10⁻³,
-/// Q_N = diag(10, 0.1) before the target's impact; after it Q and Q_N are divided by e² (e =
+/// Height weight of our VI-A Q (per knot, m⁻²); see [`vi_a_weights_for`].
+pub const VI_A_Q_HEIGHT: f64 = 100.0;
+
+/// Our VI-A weights (the paper gives none): per knot Q = diag(100, 1), R = 10⁻³,
+/// Q_N = diag(1000, 10) before the target's impact; after it Q and Q_N are divided by e² (e =
 /// 0.75), the factor by which the impact scales velocity and timing errors, so that a timing
-/// error costs the same on either side of the impact (see [`TrackingWeights`]).
+/// error costs the same on either side of the impact (see [`TrackingWeights`]). The height
+/// weight is large enough that the closed loop tracks the target within ≈ 0.1 m before the
+/// impact enters the 50-knot horizon (Q = diag(1, 0.01) left a 1.2 m lag at that horizon).
 pub fn vi_a_weights_for(target: &Trajectory<BallMode, 2, 1>) -> TrackingWeights<2, 1> {
     vi_a_weights_scaled(target, 1.0)
 }
@@ -59,12 +64,12 @@ pub fn vi_a_weights_scaled(target: &Trajectory<BallMode, 2, 1>, q_scale: f64) ->
     vi_a_weights_with(target, q_scale, 0.01, true)
 }
 
-/// The VI-A weights with Q = q_scale·diag(1, `q_velocity`), Q_N = 10·Q, and the post-impact
-/// division by e² on or off (`post_impact_scaling`).
+/// The VI-A weights with Q = q_scale·[`VI_A_Q_HEIGHT`]·diag(1, `q_velocity`), Q_N = 10·Q, and
+/// the post-impact division by e² on or off (`post_impact_scaling`).
 pub fn vi_a_weights_with(target: &Trajectory<BallMode, 2, 1>, q_scale: f64, q_velocity: f64, post_impact_scaling: bool) -> TrackingWeights<2, 1> {
     let e2 = if post_impact_scaling { BouncingBall::default().restitution.powi(2) } else { 1.0 };
-    let q = Matrix2::new(1.0, 0.0, 0.0, q_velocity) * q_scale;
-    let qn = Matrix2::new(10.0, 0.0, 0.0, 10.0 * q_velocity) * q_scale;
+    let q = Matrix2::new(1.0, 0.0, 0.0, q_velocity) * (q_scale * VI_A_Q_HEIGHT);
+    let qn = q * 10.0;
     let impact = target.all_events().find(|(_, e)| e.from == BallMode::Falling).map_or(usize::MAX, |(k, _)| k);
     let post = |i: usize| i > impact;
     TrackingWeights {
@@ -78,7 +83,7 @@ pub fn vi_a_weights_with(target: &Trajectory<BallMode, 2, 1>, q_scale: f64, q_ve
 pub fn vi_a_weights() -> TrackingWeights<2, 1> {
     match vi_a_target() {
         Ok(t) => vi_a_weights_for(&t),
-        Err(_) => TrackingWeights::constant(Matrix2::new(1.0, 0.0, 0.0, 0.01), Matrix1::new(1e-3), Matrix2::new(10.0, 0.0, 0.0, 0.1)),
+        Err(_) => TrackingWeights::constant(Matrix2::new(100.0, 0.0, 0.0, 1.0), Matrix1::new(1e-3), Matrix2::new(1000.0, 0.0, 0.0, 10.0)),
     }
 }
 
@@ -103,7 +108,7 @@ pub struct BallMpcConfig {
     pub time_budget: Option<Duration>,
     /// Multiplies Q and Q_N of [`vi_a_weights_for`].
     pub q_scale: f64,
-    /// Velocity weight of Q relative to the height weight (ours: 0.01).
+    /// Velocity weight of Q relative to the height weight (ours: 0.01, i.e. Q = diag(100, 1)).
     pub q_velocity: f64,
     /// Divide the post-impact Q and Q_N by e² (ours: on).
     pub post_impact_scaling: bool,
@@ -112,11 +117,12 @@ pub struct BallMpcConfig {
 }
 
 impl BallMpcConfig {
-    /// Our VI-A choice: horizon 200 knots (0.2 s), initial perturbation x₀ = [4.5, 2] (0.5 m
-    /// too high and rising at 2 m/s instead of at rest), 1001 steps, parallel line search.
+    /// Our VI-A choice: horizon 50 knots (0.05 s; the paper's MPC horizon is 50 timesteps, Sec.
+    /// IV-B), initial perturbation x₀ = [4.5, 2] (0.5 m too high and rising at 2 m/s instead of
+    /// at rest), 1001 steps, parallel line search, the weights of [`vi_a_weights_for`].
     pub fn vi_a(hybrid_update: bool) -> Self {
         Self {
-            horizon: 200,
+            horizon: 50,
             steps: VI_A_STEPS,
             x0: State::<2>::new(4.5, 2.0),
             mode0: BallMode::Rising,
