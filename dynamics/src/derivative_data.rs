@@ -10,7 +10,7 @@
 
 use crate::model::Model;
 use crate::scalar::Scalar;
-use crate::spatial::{Force, Motion};
+use crate::spatial::{Force, Inertia, Motion};
 use nalgebra::{DMatrix, DVector, Matrix6, Vector6};
 
 /// RNEA / ABA derivative scratch and results ([`crate::rnea_derivatives`],
@@ -41,6 +41,11 @@ pub struct DerivativeWorkspace<T: Scalar> {
     pub(crate) q: Vec<Vector6<T>>,
     pub(crate) g: Vec<Vector6<T>>,
     pub(crate) hv: Vec<Vector6<T>>,
+    /// Per body: world-frame inertia and velocity-product wrench `v ×* I v` (the
+    /// acceleration-independent part of the body wrench, kept between the two RNEA-derivative
+    /// passes).
+    pub(crate) body_inertia_world: Vec<Inertia<T>>,
+    pub(crate) velocity_wrench: Vec<Force<T>>,
     /// Result of [`crate::rnea_derivatives`]: τ = RNEA(q, v, a), len nv.
     pub tau: DVector<T>,
     /// Result of [`crate::rnea_derivatives`]: ∂τ/∂q (tangent space), nv × nv.
@@ -173,6 +178,8 @@ impl<T: Scalar> DerivativeWorkspace<T> {
             q: z6(),
             g: z6(),
             hv: z6(),
+            body_inertia_world: vec![Inertia::zero(); nb],
+            velocity_wrench: vec![Force::zero(); nb],
             tau: DVector::zeros(nv),
             dtau_dq: DMatrix::zeros(nv, nv),
             dtau_dv: DMatrix::zeros(nv, nv),

@@ -170,6 +170,12 @@ fn touchdown_into<T: Scalar>(
     hy.guard_dtau.fill(T::zero());
     hy.saltation_dtau.fill(T::zero());
     let rate = hy.guard_dx.dot(&hy.f_minus);
+    // Checked before the impact derivatives (the expensive part): a grazing or departing foot
+    // exits early.
+    let transversal = rate < -cst::<T>(1e-9);
+    if transversal_required && !transversal {
+        return Err(DynamicsError::NonTransversalEvent);
+    }
     let post = stance.with(foot);
     let d = impact_map_derivatives(model, data, q, v_minus, post)?;
     hy.v_plus.copy_from(d.v_plus);
@@ -182,12 +188,8 @@ fn touchdown_into<T: Scalar>(
     hy.f_plus.rows_mut(0, nv).copy_from(&hy.v_plus);
     hy.f_plus.rows_mut(nv, nv).copy_from(ddq_plus);
     hy.m6.copy_from(&hy.reset_dx);
-    if rate >= -cst::<T>(1e-9) {
-        return if transversal_required {
-            Err(DynamicsError::NonTransversalEvent)
-        } else {
-            Ok(())
-        };
+    if !transversal {
+        return Ok(());
     }
     // jump = f⁺ − D_xR f⁻; Ξ = D_xR + jump D_xg / (D_xg f⁻).
     hy.x2.copy_from(&hy.f_plus);
@@ -288,15 +290,16 @@ fn liftoff_into<T: Scalar>(
     hy.f_minus.rows_mut(0, nv).copy_from(v);
     hy.f_minus.rows_mut(nv, nv).copy_from(d.ddq);
     let rate = hy.guard_dx.dot(&hy.f_minus);
+    // Before the post-event dynamics: a non-transversal liftoff exits early.
+    if rate >= -cst::<T>(1e-12) {
+        return Err(DynamicsError::NonTransversalEvent);
+    }
     let post = Event::Liftoff(foot).post_stance(stance);
     let ddq_plus = stance_dynamics(model, data, q, v, tau, post)?.ddq;
     hy.f_plus.rows_mut(0, nv).copy_from(v);
     hy.f_plus.rows_mut(nv, nv).copy_from(ddq_plus);
     hy.v_plus.copy_from(v);
     hy.reset_dx.fill_with_identity();
-    if rate >= -cst::<T>(1e-12) {
-        return Err(DynamicsError::NonTransversalEvent);
-    }
     hy.x2.copy_from(&hy.f_plus);
     hy.x2 -= &hy.f_minus;
     hy.m6.fill_with_identity();

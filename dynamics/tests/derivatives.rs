@@ -6,7 +6,9 @@
 
 mod common;
 
-use dynamics::{aba, aba_derivatives, crba, integrate, rnea, rnea_derivatives, Data, Model};
+use dynamics::{
+    aba, aba_derivatives, crba, integrate, nonlinear_effects, rnea, rnea_derivatives, Data, Model,
+};
 use nalgebra::{DMatrix, DVector};
 use num_dual::Dual64;
 
@@ -80,6 +82,14 @@ fn aba_derivatives_equal_dual_number_derivatives() {
         let tau = common::random_tau(&model, &mut rng);
         let d = aba_derivatives(&model, &mut data, &q, &v, &tau).unwrap();
         let (ddq, dq, dv, minv) = (d.ddq.clone(), d.ddq_dq.clone(), d.ddq_dv.clone(), d.minv.clone());
+        // The documented side results: M, b and τ = RNEA(q, v, q̈) = the input τ.
+        let (m_left, b_left) = (data.crba.mass_matrix.clone(), data.rnea.nle.clone());
+        assert!((&data.derivatives.tau - &tau).amax() < 1e-9 * tau.amax().max(1.0), "state {n} tau");
+        let b = nonlinear_effects(&model, &mut data, &q, &v).unwrap().clone();
+        assert!((&b_left - &b).amax() < 1e-9 * b.amax().max(1.0), "state {n} nle");
+        let m = crba(&model, &mut data, &q).unwrap().clone();
+        assert!((&m_left - &m).amax() < 1e-9 * m.amax(), "state {n} mass matrix");
+        assert!(minv == minv.transpose(), "state {n} M⁻¹ exactly symmetric");
         let f = |m: &Model<Dual64>, d: &mut Data<Dual64>, q: &DVector<Dual64>, v: &DVector<Dual64>, t: &DVector<Dual64>| {
             aba(m, d, q, v, t).unwrap().clone()
         };

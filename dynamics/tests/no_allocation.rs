@@ -99,6 +99,25 @@ fn hot_path_calls_allocate_nothing_after_data_is_built() {
     let (mut jq, mut jw) = (nalgebra::DMatrix::zeros(18, 18), nalgebra::DMatrix::zeros(18, 18));
     let map = MotorMap::new(&model).unwrap();
     let qs = stand_configuration(&model, &mut data, &map, &robot::STAND_POSE).unwrap();
+    // Event states where the events really are transversal, so that the calls below run to the
+    // end (an early error exit would hide allocations further in). Touchdown: standing pose,
+    // the whole robot falling at 0.5 m/s, feet 0 and 1 in stance.
+    let s = StanceSet::from_mask(0b0011);
+    let mut v_td = DVector::zeros(model.nv);
+    v_td[2] = -0.5;
+    let tau_td = stand_torques(&model, &mut data, &qs, StanceSet::ALL4).unwrap().clone();
+    // Liftoff of foot 1: the first random state at which its normal force decreases.
+    let (q_lo, v_lo) = (0..200)
+        .map(|_| (qs.clone(), common::random_v(&model, &mut rng, 1.0)))
+        .find(|(q, v)| hybrid::liftoff_saltation(&model, &mut data, q, v, &tau_td, s, 1).is_ok())
+        .expect("a transversal liftoff state");
+    let v_up = -&v_td;
+    let td = hybrid::Event::Touchdown(2);
+    let places = [hybrid::EventPlacement::AtEnd, hybrid::EventPlacement::Exact];
+    for place in places {
+        hybrid::event_step_derivatives(&model, &mut data, &qs, &v_td, &tau_td, s, 0.01, td, 0.5, place)
+            .expect("transversal touchdown inside the step");
+    }
     let n = allocations(|| {
         rnea_derivatives(&model, &mut data, &q, &v, &a).unwrap();
         aba_derivatives(&model, &mut data, &q, &v, &tau).unwrap();
@@ -113,14 +132,18 @@ fn hot_path_calls_allocate_nothing_after_data_is_built() {
             hybrid::step_derivatives(&model, &mut data, &q, &v, &tau, s, 0.01).unwrap();
         }
         hybrid::integrate_jacobians(&model, &q, &v, &mut jq, &mut jw).unwrap();
-        // Events: whichever are transversal at this state; errors allocate nothing either.
-        let s = StanceSet::from_mask(0b0011);
-        let _ = hybrid::touchdown_saltation(&model, &mut data, &qs, &v, &tau, s, 2);
-        let _ = hybrid::liftoff_saltation(&model, &mut data, &q, &v, &tau, s, 1);
-        let _ = hybrid::simultaneous_touchdown_saltation(&model, &mut data, &qs, &v, &tau, s, StanceSet::from_mask(0b1100));
-        for place in [hybrid::EventPlacement::AtEnd, hybrid::EventPlacement::Exact] {
-            let _ = hybrid::event_step_derivatives(&model, &mut data, &qs, &v, &tau, s, 0.01, hybrid::Event::Touchdown(2), 0.5, place);
+        // Events at states where they are transversal: every call must succeed.
+        hybrid::touchdown_saltation(&model, &mut data, &qs, &v_td, &tau_td, s, 2).unwrap();
+        hybrid::liftoff_saltation(&model, &mut data, &q_lo, &v_lo, &tau_td, s, 1).unwrap();
+        let later = StanceSet::from_mask(0b1100);
+        hybrid::simultaneous_touchdown_saltation(&model, &mut data, &qs, &v_td, &tau_td, s, later).unwrap();
+        for place in places {
+            hybrid::event_step_derivatives(&model, &mut data, &qs, &v_td, &tau_td, s, 0.01, td, 0.5, place).unwrap();
+            let lo = hybrid::Event::Liftoff(1);
+            hybrid::event_step_derivatives(&model, &mut data, &q_lo, &v_lo, &tau_td, s, 0.01, lo, 0.0, place).unwrap();
         }
+        // Error exits allocate nothing either: touchdown of a foot moving up.
+        assert!(hybrid::touchdown_saltation(&model, &mut data, &qs, &v_up, &tau_td, s, 2).is_err());
     });
     assert_eq!(n, 0, "{n} allocations in the derivative calls");
 }

@@ -14,6 +14,10 @@
 //! The derivation: a perturbation of dof j moves its whole subtree rigidly by the world motion
 //! `S_j δ`, except the parent-side twist and acceleration `v_λ`, `a_λ` (α and β are those
 //! corrections); `(m × S)·F + S·(m ×* F) = 0` removes the rigid part for ancestors.
+//!
+//! The passes are split in two: `velocity_pass` (everything independent of the acceleration,
+//! including ∂τ/∂v and M) and `acceleration_pass` (wrenches, τ, ∂τ/∂q), so that forward-dynamics
+//! derivatives can take M and b from the first half before q̈ is known.
 
 use crate::configuration::{base_placement, check_q, check_v, joint_local_placement};
 use crate::data::{Data, Kinematics};
@@ -21,7 +25,7 @@ use crate::derivative_data::DerivativeWorkspace;
 use crate::error::DynamicsError;
 use crate::model::Model;
 use crate::scalar::Scalar;
-use crate::spatial::{skew, Force, Inertia, Motion};
+use crate::spatial::{skew, Inertia, Motion};
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Vector3, Vector6};
 
 /// The results of [`rnea_derivatives`] (references into `data.derivatives`).
@@ -114,6 +118,23 @@ pub(crate) fn rnea_derivatives_core<T: Scalar>(
 ) -> Result<(), DynamicsError> {
     check_q(model, q)?;
     check_v(model, "a", a)?;
+    velocity_pass(model, kin, ws, q, v)?;
+    acceleration_pass(model, kin, ws, v, a, gravity, true);
+    Ok(())
+}
+
+/// The acceleration-independent half: placements, world motion subspaces, twists, composite
+/// inertias and rate operators, the per-dof `p, q, β, γ, hv`, and all of ∂τ/∂v and ∂τ/∂a = M
+/// (neither depends on a). [`aba_derivatives`](crate::aba_derivatives) runs it once, takes M from
+/// it, and only then knows the acceleration for [`acceleration_pass`].
+pub(crate) fn velocity_pass<T: Scalar>(
+    model: &Model<T>,
+    kin: &mut Kinematics<T>,
+    ws: &mut DerivativeWorkspace<T>,
+    q: &DVector<T>,
+    v: Option<&DVector<T>>,
+) -> Result<(), DynamicsError> {
+    check_q(model, q)?;
     if ws.velocity.len() != model.nbodies() || ws.tau.len() != model.nv {
         return Err(DynamicsError::DataMismatch);
     }
@@ -121,11 +142,6 @@ pub(crate) fn rnea_derivatives_core<T: Scalar>(
     let nv = model.nv;
     let zero = T::zero();
     let qd = |i: usize| v.map_or(zero, |v| v[i]);
-    let g = if gravity {
-        Motion::new(model.gravity, Vector3::zeros())
-    } else {
-        Motion::zero()
-    };
 
     // Forward pass.
     let base = base_placement(q)?;
@@ -135,16 +151,11 @@ pub(crate) fn rnea_derivatives_core<T: Scalar>(
         Vector3::new(qd(0), qd(1), qd(2)),
         Vector3::new(qd(3), qd(4), qd(5)),
     );
-    let ab = Motion::new(Vector3::new(a[0], a[1], a[2]), Vector3::new(a[3], a[4], a[5]));
-    let v0 = base.act_motion(&vb);
-    let a0 = base.act_motion(&ab) - g;
-    ws.velocity[0] = v0;
-    ws.acceleration_gf[0] = a0;
+    ws.velocity[0] = base.act_motion(&vb);
     let x0 = base.motion_matrix();
     for k in 0..6 {
         ws.motion_subspace[k] = x0.column(k).into_owned();
         ws.parent_velocity[k] = Motion::zero();
-        ws.parent_acceleration_gf[k] = -g;
     }
     body_terms(model, kin, ws, 0);
     for k in 1..nb {
@@ -156,24 +167,19 @@ pub(crate) fn rnea_derivatives_core<T: Scalar>(
         let iv = Model::<T>::v_index(k);
         let ang = w.rotation * model.joint_axis[k];
         let s = Motion::new(w.translation.cross(&ang), ang);
-        let (vp, ap) = (ws.velocity[p], ws.acceleration_gf[p]);
-        let vk = vp + s * qd(iv);
-        let ak = ap + s * a[iv] + vk.cross(&s) * qd(iv);
-        ws.velocity[k] = vk;
-        ws.acceleration_gf[k] = ak;
+        let vp = ws.velocity[p];
+        ws.velocity[k] = vp + s * qd(iv);
         ws.motion_subspace[iv] = s.to_vector();
         ws.parent_velocity[iv] = vp;
-        ws.parent_acceleration_gf[iv] = ap;
         body_terms(model, kin, ws, k);
     }
 
     // Backward pass: composites are plain sums in the world frame.
     for k in (1..nb).rev() {
         let p = model.parent[k];
-        let (ic, bc, f) = (ws.composite_inertia[k], ws.composite_rate[k], ws.force[k]);
+        let (ic, bc) = (ws.composite_inertia[k], ws.composite_rate[k]);
         ws.composite_inertia[p] += ic;
         ws.composite_rate[p] += bc;
-        ws.force[p] += f;
     }
 
     // Per-dof vectors.
@@ -181,30 +187,24 @@ pub(crate) fn rnea_derivatives_core<T: Scalar>(
         let b = body_of_dof(i);
         let s = ws.motion_subspace[i];
         let sm = mv(&s);
-        let (vl, al) = (ws.parent_velocity[i], ws.parent_acceleration_gf[i]);
+        let vl = ws.parent_velocity[i];
         let beta = sm.cross(&vl);
-        let alpha = sm.cross(&al) - beta.cross(&vl);
         let gamma = vl.cross(&sm) + ws.velocity[b].cross(&sm);
         let (ic, bc) = (&ws.composite_inertia[b], &ws.composite_rate[b]);
-        let (alpha, beta, gamma) = (alpha.to_vector(), beta.to_vector(), gamma.to_vector());
+        let (beta, gamma) = (beta.to_vector(), gamma.to_vector());
         ws.p[i] = ic * s;
         ws.q[i] = bc.tr_mul(&s);
-        ws.g[i] = sm.cross_force(&ws.force[b]).to_vector() - ic * alpha - bc * beta;
         ws.hv[i] = bc * s + ic * gamma;
-        ws.alpha[i] = alpha;
         ws.beta[i] = beta;
         ws.gamma[i] = gamma;
-        ws.tau[i] = s.dot(&ws.force[b].to_vector()) + model.armature[i] * a[i];
     }
 
     // Entries: (i, j) with j an ancestor dof of i (or the same body), and the transposed position.
-    let (dq, dv, da) = (&mut ws.dtau_dq, &mut ws.dtau_dv, &mut ws.dtau_da);
-    dq.fill(zero);
+    let (dv, da) = (&mut ws.dtau_dv, &mut ws.dtau_da);
     dv.fill(zero);
     da.fill(zero);
     for i in 0..6 {
         for j in 0..6 {
-            dq[(i, j)] = -(ws.p[i].dot(&ws.alpha[j]) + ws.q[i].dot(&ws.beta[j]));
             dv[(i, j)] = ws.q[i].dot(&ws.motion_subspace[j]) + ws.p[i].dot(&ws.gamma[j]);
             da[(i, j)] = ws.p[i].dot(&ws.motion_subspace[j]);
         }
@@ -213,14 +213,11 @@ pub(crate) fn rnea_derivatives_core<T: Scalar>(
         let mut j = i;
         loop {
             let (pi, qi) = (&ws.p[i], &ws.q[i]);
-            dq[(i, j)] = -(pi.dot(&ws.alpha[j]) + qi.dot(&ws.beta[j]));
             dv[(i, j)] = qi.dot(&ws.motion_subspace[j]) + pi.dot(&ws.gamma[j]);
             let mij = pi.dot(&ws.motion_subspace[j]);
             da[(i, j)] = mij;
             if j != i {
-                let sj = &ws.motion_subspace[j];
-                dq[(j, i)] = sj.dot(&ws.g[i]);
-                dv[(j, i)] = sj.dot(&ws.hv[i]);
+                dv[(j, i)] = ws.motion_subspace[j].dot(&ws.hv[i]);
                 da[(j, i)] = mij;
             }
             j = model.dof_parent[j];
@@ -233,7 +230,106 @@ pub(crate) fn rnea_derivatives_core<T: Scalar>(
     Ok(())
 }
 
-/// World inertia, wrench and rate operator of body `k` (composites start from them).
+/// The acceleration-dependent half, after [`velocity_pass`] with the same q and v (`a` len nv,
+/// checked by the caller): accelerations, body wrenches and their composites, τ, and — with
+/// `with_dq` — the per-dof `α, g` and ∂τ/∂q. Without `with_dq` it is just RNEA on the cached
+/// kinematics (what [`aba_derivatives`](crate::aba_derivatives) uses for b = τ(q, v, 0)).
+pub(crate) fn acceleration_pass<T: Scalar>(
+    model: &Model<T>,
+    kin: &Kinematics<T>,
+    ws: &mut DerivativeWorkspace<T>,
+    v: Option<&DVector<T>>,
+    a: &DVector<T>,
+    gravity: bool,
+    with_dq: bool,
+) {
+    let nb = model.nbodies();
+    let nv = model.nv;
+    let zero = T::zero();
+    let qd = |i: usize| v.map_or(zero, |v| v[i]);
+    let g = if gravity {
+        Motion::new(model.gravity, Vector3::zeros())
+    } else {
+        Motion::zero()
+    };
+
+    // Forward pass.
+    let ab = Motion::new(Vector3::new(a[0], a[1], a[2]), Vector3::new(a[3], a[4], a[5]));
+    let a0 = kin.world[0].act_motion(&ab) - g;
+    ws.acceleration_gf[0] = a0;
+    for k in 0..6 {
+        ws.parent_acceleration_gf[k] = -g;
+    }
+    body_wrench(ws, 0);
+    for k in 1..nb {
+        let p = model.parent[k];
+        let iv = Model::<T>::v_index(k);
+        let s = mv(&ws.motion_subspace[iv]);
+        let (vk, ap) = (ws.velocity[k], ws.acceleration_gf[p]);
+        ws.acceleration_gf[k] = ap + s * a[iv] + vk.cross(&s) * qd(iv);
+        ws.parent_acceleration_gf[iv] = ap;
+        body_wrench(ws, k);
+    }
+
+    // Backward pass.
+    for k in (1..nb).rev() {
+        let f = ws.force[k];
+        ws.force[model.parent[k]] += f;
+    }
+
+    // Per-dof vectors.
+    for i in 0..nv {
+        let b = body_of_dof(i);
+        let s = ws.motion_subspace[i];
+        ws.tau[i] = s.dot(&ws.force[b].to_vector()) + model.armature[i] * a[i];
+        if !with_dq {
+            continue;
+        }
+        let sm = mv(&s);
+        let (vl, al) = (ws.parent_velocity[i], ws.parent_acceleration_gf[i]);
+        let beta = mv(&ws.beta[i]);
+        let alpha = (sm.cross(&al) - beta.cross(&vl)).to_vector();
+        let (ic, bc) = (&ws.composite_inertia[b], &ws.composite_rate[b]);
+        ws.g[i] = sm.cross_force(&ws.force[b]).to_vector() - ic * alpha - bc * ws.beta[i];
+        ws.alpha[i] = alpha;
+    }
+    if !with_dq {
+        return;
+    }
+
+    // Entries of ∂τ/∂q, as in [`velocity_pass`].
+    let dq = &mut ws.dtau_dq;
+    dq.fill(zero);
+    for i in 0..6 {
+        for j in 0..6 {
+            dq[(i, j)] = -(ws.p[i].dot(&ws.alpha[j]) + ws.q[i].dot(&ws.beta[j]));
+        }
+    }
+    for i in 6..nv {
+        let mut j = i;
+        loop {
+            let (pi, qi) = (&ws.p[i], &ws.q[i]);
+            dq[(i, j)] = -(pi.dot(&ws.alpha[j]) + qi.dot(&ws.beta[j]));
+            if j != i {
+                dq[(j, i)] = ws.motion_subspace[j].dot(&ws.g[i]);
+            }
+            j = model.dof_parent[j];
+            if j == usize::MAX {
+                break;
+            }
+        }
+    }
+}
+
+/// Wrench of body `k`: `f = I a + v ×* I v` (the second term cached by [`velocity_pass`]).
+#[inline(always)]
+fn body_wrench<T: Scalar>(ws: &mut DerivativeWorkspace<T>, k: usize) {
+    let y = &ws.body_inertia_world[k];
+    ws.force[k] = y.mul_motion(&ws.acceleration_gf[k]) + ws.velocity_wrench[k];
+}
+
+/// World inertia, velocity-product wrench and rate operator of body `k` (composites start from
+/// them).
 #[inline(always)]
 fn body_terms<T: Scalar>(
     model: &Model<T>,
@@ -242,9 +338,9 @@ fn body_terms<T: Scalar>(
     k: usize,
 ) {
     let y = kin.world[k].act_inertia(&model.body_inertia[k]);
-    let (vk, ak) = (ws.velocity[k], ws.acceleration_gf[k]);
-    let f: Force<T> = y.mul_motion(&ak) + vk.cross_force(&y.mul_motion(&vk));
-    ws.force[k] = f;
+    let vk = ws.velocity[k];
+    ws.velocity_wrench[k] = vk.cross_force(&y.mul_motion(&vk));
+    ws.body_inertia_world[k] = y;
     ws.composite_inertia[k] = y.to_matrix();
     ws.composite_rate[k] = rate_operator(&y, &vk);
 }
