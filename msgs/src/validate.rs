@@ -50,6 +50,16 @@ pub enum ValidationError {
         /// Path of the field.
         field: String,
     },
+    /// A real-valued field (a duration, a time) is above its largest allowed value.
+    #[error("field `{field}` = {value} is above its limit {max}")]
+    AboveLimit {
+        /// Path of the field.
+        field: String,
+        /// Value found.
+        value: f64,
+        /// Largest allowed value.
+        max: f64,
+    },
     /// An enumerated field holds an unknown code.
     #[error("field `{field}` holds unknown code {code}")]
     UnknownCode {
@@ -93,6 +103,13 @@ pub(crate) fn check_quaternion(field: impl Fn() -> String, q: &[f64; 4]) -> Resu
     let norm = q.iter().map(|c| c * c).sum::<f64>().sqrt();
     if (norm - 1.0).abs() > QUATERNION_NORM_TOLERANCE {
         return Err(ValidationError::QuaternionNorm { field: field(), norm });
+    }
+    Ok(())
+}
+
+pub(crate) fn check_at_most(field: impl FnOnce() -> String, value: f64, max: f64) -> Result<(), ValidationError> {
+    if value > max {
+        return Err(ValidationError::AboveLimit { field: field(), value, max });
     }
     Ok(())
 }

@@ -41,7 +41,8 @@ fn field_of(e: ValidationError) -> String {
         | ValidationError::QuaternionNorm { field, .. }
         | ValidationError::OutOfRange { field, .. }
         | ValidationError::Negative { field }
-        | ValidationError::UnknownCode { field, .. } => field,
+        | ValidationError::UnknownCode { field, .. }
+        | ValidationError::AboveLimit { field, .. } => field,
         ValidationError::SchemaVersion { .. } => "header.schema_version".into(),
     }
 }

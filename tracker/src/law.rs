@@ -156,6 +156,12 @@ impl TrackingLaw {
     fn late(&self, plan: &Trajectory, knots: &[Knot], t_rel: f64, m_est: u8) -> Option<(QSdk, VSdk, usize)> {
         let tr = plan.transitions().iter().filter(|tr| tr.time_s <= t_rel).filter(|tr| knots[tr.knot_index as usize].contact_mask == m_est).last()?;
         let since = t_rel - tr.time_s;
+        // The extension holds EXTENSION_KNOTS states, one per knot after the event; past them the
+        // plan says nothing about the old mode, so the extension is not followed (no time bound
+        // would hold its last state for as long as the robot stays in the old mode).
+        if since >= EXTENSION_KNOTS as f64 * plan.knot_dt {
+            return None;
+        }
         let e = ((since / plan.knot_dt) as usize).min(EXTENSION_KNOTS - 1);
         let (q, v) = split_x(&tr.forward_extension[e]);
         Some((q, v, tr.knot_index as usize))

@@ -229,7 +229,7 @@ fn run(prefix: &str, cfg: &TrackerConfig, poll: bool, ground_truth: bool) -> Res
         let e: &EstimatedState = &est;
 
         let want_damping = estop || operator == OperatorMode::Damp || e.has_health(HEALTH_STALE_INPUT);
-        let plan_live = plan.as_ref().is_some_and(|p| e.robot_time_ns < p.end_robot_ns() + (pc.planner_timeout_ms * 1e6) as u64);
+        let plan_live = plan.as_ref().is_some_and(|p| e.robot_time_ns < p.end_robot_ns().saturating_add((pc.planner_timeout_ms * 1e6) as u64));
         let mut out = None;
         let mut traj_id = 0;
         let new_mode = if want_damping {

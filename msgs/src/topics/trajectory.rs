@@ -7,7 +7,7 @@ use iceoryx2::prelude::ZeroCopySend;
 use robot::{NDX, NQ, NUM_LEGS, NUM_MOTORS, NV, NX};
 
 use crate::header::Header;
-use crate::validate::{check_finite, check_header, check_quaternion, check_range, ValidationError, Validate};
+use crate::validate::{check_at_most, check_finite, check_header, check_quaternion, check_range, ValidationError, Validate};
 
 /// Maximum number of knots in one trajectory.
 pub const MAX_KNOTS: usize = 64;
@@ -17,6 +17,13 @@ pub const MAX_TRANSITIONS: usize = 16;
 pub const EXTENSION_KNOTS: usize = 5;
 /// Entries of one gain matrix: `NUM_MOTORS` rows × `NDX` columns, row-major.
 pub const GAIN_LEN: usize = NUM_MOTORS * NDX;
+
+/// Longest knot a plan may have, s (a 64-knot plan then spans at most 64 s; real plans use
+/// 1-50 ms knots). Bounds the arithmetic on plan times.
+pub const MAX_KNOT_DT_S: f64 = 1.0;
+/// Latest robot time a plan may start at, ns (2⁶² ns ≈ 146 years): leaves room for any horizon
+/// and timeout added to it without overflow.
+pub const MAX_T0_ROBOT_NS: u64 = 1 << 62;
 
 /// One knot of the plan, valid from `t0 + k·dt` to `t0 + (k+1)·dt` (zero-order hold of `u` and `k`).
 #[repr(C)]
@@ -170,9 +177,12 @@ impl Trajectory {
         &self.transitions[..(self.transition_count as usize).min(MAX_TRANSITIONS)]
     }
 
-    /// Robot time at which the plan runs out, ns.
+    /// Robot time at which the plan runs out, ns. Saturates at `u64::MAX` (a validated plan is far
+    /// from it: `t0_robot_ns` ≤ [`MAX_T0_ROBOT_NS`], horizon ≤ `MAX_KNOTS` × [`MAX_KNOT_DT_S`]).
     pub fn end_robot_ns(&self) -> u64 {
-        self.t0_robot_ns + (self.knot_count as f64 * self.knot_dt * 1e9) as u64
+        // f64 → u64 casts saturate (NaN → 0), so only the addition needs care.
+        let horizon_ns = (self.knot_count as f64 * self.knot_dt * 1e9) as u64;
+        self.t0_robot_ns.saturating_add(horizon_ns)
     }
 
     /// Knot that is active at robot time `t_ns`, or `None` before `t0` or after the last knot.
@@ -197,6 +207,8 @@ impl Validate for Trajectory {
         if self.knot_dt <= 0.0 {
             return Err(ValidationError::Negative { field: "knot_dt".into() });
         }
+        check_at_most(|| "knot_dt".into(), self.knot_dt, MAX_KNOT_DT_S)?;
+        check_range(|| "t0_robot_ns".into(), self.t0_robot_ns, MAX_T0_ROBOT_NS)?;
         check_finite(|| "cost".into(), &[self.cost])?;
         for (i, kn) in self.knots().iter().enumerate() {
             check_finite(|| format!("knots[{i}].q"), &kn.q)?;
