@@ -224,21 +224,24 @@ impl<T: Topic> TopicPublisher<T> {
         let io = |op, e: &dyn core::fmt::Debug| BusError::Io { op, service: T::SERVICE, reason: format!("{e:?}") };
         let mut sample = self.publisher.loan_uninit().map_err(|e| io("loan", &e))?;
         let slot = sample.payload_mut().as_mut_ptr();
-        // SAFETY: `slot` points at one properly aligned, exclusively loaned `T` in shared memory.
-        // Every topic is valid as an all-zero bit pattern (see `crate::topics`), so after
-        // `write_bytes(0)` the slot holds a valid `T` that we may borrow and then declare initialised.
-        let header = unsafe {
+        // SAFETY: `slot` points at one properly aligned `T` in shared memory, loaned to us alone;
+        // `payload` (and `h` below) are last used before `sample` is consumed. `T: Topic` is `Plain` — checked at
+        // compile time in `crate::topics::layout` — so all zeros is a valid `T`: after
+        // `write_bytes(0)` the slot holds an initialised `T` that we may borrow mutably.
+        let payload: &mut T = unsafe {
             slot.write_bytes(0, 1);
-            let payload = &mut *slot;
-            fill(payload);
-            let h = payload.header_mut();
-            h.schema_version = SCHEMA_VERSION;
-            h.seq = self.seq;
-            h.publisher_id = self.publisher_id;
-            h.stamp_ns = monotonic_ns();
-            *h
+            &mut *slot
         };
-        // SAFETY: initialised above.
+        // The caller's code runs outside `unsafe`: whatever it writes through `&mut T` is a valid `T`.
+        fill(payload);
+        let h = payload.header_mut();
+        h.schema_version = SCHEMA_VERSION;
+        h.seq = self.seq;
+        h.publisher_id = self.publisher_id;
+        h.stamp_ns = monotonic_ns();
+        let header = *h;
+        // SAFETY: every byte of the slot was initialised by `write_bytes` above (and stays a valid
+        // `T` through safe writes).
         let sample = unsafe { sample.assume_init() };
         sample.send().map_err(|e| io("send", &e))?;
         self.seq += 1;

@@ -108,8 +108,8 @@ impl TopicKind {
 
 /// The bytes of a topic sample.
 pub fn as_bytes<T: Topic>(value: &T) -> &[u8] {
-    // SAFETY: topic types are repr(C) plain data with explicit padding fields, and samples come
-    // from zeroed shared-memory slots or zero-initialised values, so every byte is initialised.
+    // SAFETY: `T: Topic` implies `msgs::Plain`: no padding (checked at compile time in
+    // `msgs::topics::layout`), so all `size_of::<T>()` bytes of a value are initialised field bytes.
     unsafe { std::slice::from_raw_parts((value as *const T).cast::<u8>(), std::mem::size_of::<T>()) }
 }
 
@@ -119,8 +119,9 @@ pub fn from_bytes<T: Topic>(bytes: &[u8]) -> Option<Box<T>> {
         return None;
     }
     let mut b = Box::<T>::new_zeroed();
-    // SAFETY: the destination is a zeroed allocation of exactly size_of::<T>() bytes; every topic
-    // type is made of integers and floats only, so any byte pattern is a valid value.
+    // SAFETY: the destination is an allocation of exactly size_of::<T>() bytes (checked above) that
+    // does not overlap `bytes`; `T: Topic` implies `msgs::Plain` (every bit pattern is a valid
+    // value, checked in `msgs::topics::layout`), so the copied bytes are an initialised `T`.
     unsafe {
         std::ptr::copy_nonoverlapping(bytes.as_ptr(), b.as_mut_ptr().cast::<u8>(), bytes.len());
         Some(b.assume_init())

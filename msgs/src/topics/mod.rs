@@ -1,8 +1,11 @@
 //! The topic types. Each is `#[repr(C)]`, fixed-size, heap-free, `ZeroCopySend` with a pinned type
-//! name, and valid as an all-zero bit pattern (so a shared-memory slot can be zeroed and filled in
-//! place). Each lives on its own service, named by [`Topic::SERVICE`].
+//! name, and [`Plain`]: no padding, every bit pattern valid, so in particular valid as all zeros (a
+//! shared-memory slot can be zeroed and filled in place, and a recording's bytes decoded back).
+//! [`layout`] checks this for every topic at compile time. Each topic lives on its own service,
+//! named by [`Topic::SERVICE`].
 
 mod estimated_state;
+pub mod layout;
 mod loop_stats;
 mod low_cmd;
 mod low_state;
@@ -21,12 +24,23 @@ pub use trajectory::*;
 use crate::header::Header;
 use crate::validate::Validate;
 use iceoryx2::prelude::ZeroCopySend;
+pub use layout::Plain;
 
 /// A payload type with its service and the QoS every process uses for it.
 ///
 /// Every process opens a topic through [`crate::service::Bus`], which reads these constants, so
 /// the QoS is identical everywhere (iceoryx2 refuses to open a service with incompatible QoS).
-pub trait Topic: ZeroCopySend + core::fmt::Debug + Copy + Validate + 'static {
+///
+/// # Safety
+///
+/// `unsafe` code relies on every topic being a `#[repr(C)]` struct that is [`Plain`] (no padding,
+/// every bit pattern valid, hence valid as all zeros — `publish_with` zeroes a shared-memory slot
+/// and borrows it as `&mut Self`; `record` reads samples as bytes and bytes back as samples), and
+/// on [`Topic::header`] / [`Topic::header_mut`] returning the header stored in the value itself.
+/// The `Plain` bound is checked by the compiler ([`layout`]: fields in declaration order without
+/// gaps, which is the `#[repr(C)]` layout); the header accessors are the implementor's promise.
+/// Only this module implements `Topic`.
+pub unsafe trait Topic: Plain + ZeroCopySend + core::fmt::Debug + Copy + Validate + 'static {
     /// Service name under the stack's prefix.
     const SERVICE: &'static str;
     /// Maximum simultaneous publishers. `LowState` has 1, so a simulated and a real bridge can
@@ -44,7 +58,8 @@ pub trait Topic: ZeroCopySend + core::fmt::Debug + Copy + Validate + 'static {
 
 macro_rules! topic {
     ($ty:ty, $service:literal, $max_pub:expr, $max_buf:expr) => {
-        impl Topic for $ty {
+        // SAFETY: `#[repr(C)]`, `Plain` (checked in `layout`), header accessors return the field.
+        unsafe impl Topic for $ty {
             const SERVICE: &'static str = $service;
             const MAX_PUBLISHERS: usize = $max_pub;
             const SUBSCRIBER_MAX_BUFFER: usize = $max_buf;
@@ -68,7 +83,8 @@ topic!(LoopStats, "hilqr/loop_stats", 16, 64);
 topic!(ScenarioEvent, "hilqr/scenario_event", 2, 64);
 topic!(OperatorCommand, "hilqr/operator_command", 4, 16);
 
-impl Topic for GroundTruth {
+// SAFETY: `#[repr(C)]`, `Plain` (checked in `layout`), the header is the inner state's.
+unsafe impl Topic for GroundTruth {
     const SERVICE: &'static str = "hilqr/ground_truth";
     const MAX_PUBLISHERS: usize = 1;
     const SUBSCRIBER_MAX_BUFFER: usize = 256;
