@@ -123,12 +123,24 @@ mod tests {
 
     #[test]
     fn periodic_timer_keeps_an_absolute_schedule() {
-        let mut t = PeriodicTimer::new(1_000_000);
+        // N periods of P with W of work in each: absolute deadlines absorb the work, so the loop
+        // takes N·P (plus the lateness of its last wake-up); a relative sleep of P after the work
+        // drifts by W per period and takes at least N·(P + W) — the bound below, which leaves a
+        // 30 ms allowance for a stalled machine.
+        const P: u64 = 2_000_000;
+        const W: u64 = 1_500_000;
+        const N: u64 = 20;
+        let mut t = PeriodicTimer::new(P);
         let start = monotonic_ns();
-        for _ in 0..5 {
+        for _ in 0..N {
+            let work_end = monotonic_ns() + W;
+            while monotonic_ns() < work_end {
+                std::hint::spin_loop();
+            }
             t.wait();
         }
-        // Five 1 ms periods take at least 5 ms (never less: the deadlines are absolute).
-        assert!(monotonic_ns() - start >= 5_000_000);
+        let elapsed = monotonic_ns() - start;
+        assert!(elapsed >= N * P, "{N} periods of {P} ns took only {elapsed} ns: woke before a deadline");
+        assert!(elapsed < N * (P + W), "{N} periods took {elapsed} ns, as long as a drifting sleep (≥ {} ns)", N * (P + W));
     }
 }
