@@ -17,9 +17,12 @@
 
 pub mod limits;
 pub mod motors;
+pub mod physics;
 pub mod pose;
+pub mod stats;
 pub mod wire;
 
 pub use limits::*;
 pub use motors::*;
+pub use physics::*;
 pub use pose::*;

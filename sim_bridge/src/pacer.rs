@@ -34,7 +34,7 @@ impl Pacer {
     /// lateness of the first, ns.
     pub fn wait(&mut self) -> (u64, u64) {
         let deadline = self.start_ns + self.next * self.period_ns;
-        sleep_until(deadline);
+        msgs::process::sleep_until_ns(deadline);
         let now = monotonic_ns();
         let late = now.saturating_sub(deadline);
         let due = 1 + late / self.period_ns;
@@ -53,13 +53,6 @@ impl Pacer {
     pub fn slipped(&self) -> u64 {
         self.slipped
     }
-}
-
-fn sleep_until(deadline_ns: u64) {
-    let ts = libc::timespec { tv_sec: (deadline_ns / 1_000_000_000) as libc::time_t, tv_nsec: (deadline_ns % 1_000_000_000) as libc::c_long };
-    // SAFETY: absolute sleep on CLOCK_MONOTONIC with a valid timespec; EINTR just returns early
-    // (the caller re-reads the clock).
-    unsafe { libc::clock_nanosleep(libc::CLOCK_MONOTONIC, libc::TIMER_ABSTIME, &ts, std::ptr::null_mut()) };
 }
 
 #[cfg(test)]

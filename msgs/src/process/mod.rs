@@ -17,7 +17,7 @@ pub use config::{load_config, ConfigError};
 pub use logging::{init_logging, LogGuard, RateLimiter};
 pub use realtime::{apply_realtime, RealtimeSettings};
 pub use shutdown::{install_shutdown_handler, request_shutdown, shutdown_requested};
-pub use timing::{JitterWindow, PeriodicTimer};
+pub use timing::{sleep_until_ns, JitterWindow, PeriodicTimer};
 pub use watchdog::Watchdog;
 
 /// What [`init`] set up; keep it alive for the life of the process (it flushes the log on drop).

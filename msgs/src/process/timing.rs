@@ -3,6 +3,22 @@
 use crate::header::monotonic_ns;
 use crate::topics::LoopStats;
 
+/// Sleep until `CLOCK_MONOTONIC` reaches `deadline_ns` (absolute, `clock_nanosleep(TIMER_ABSTIME)`),
+/// the one absolute-deadline sleep of the stack. A signal (EINTR) does not end the sleep early:
+/// the same absolute deadline is slept again, so a wake-up is never earlier than the deadline.
+/// Returns at once for a deadline in the past.
+pub fn sleep_until_ns(deadline_ns: u64) {
+    let ts = libc::timespec { tv_sec: (deadline_ns / 1_000_000_000) as libc::time_t, tv_nsec: (deadline_ns % 1_000_000_000) as libc::c_long };
+    loop {
+        // SAFETY: absolute sleep on CLOCK_MONOTONIC with a valid timespec (tv_nsec < 1e9); the
+        // remainder pointer may be null for TIMER_ABSTIME. The result is an error number, not errno.
+        let rc = unsafe { libc::clock_nanosleep(libc::CLOCK_MONOTONIC, libc::TIMER_ABSTIME, &ts, std::ptr::null_mut()) };
+        if rc != libc::EINTR {
+            return;
+        }
+    }
+}
+
 /// Sleeps to absolute deadlines (`clock_nanosleep(TIMER_ABSTIME)`), so the period does not drift
 /// with the loop's own run time, and measures how late each wake-up is.
 #[derive(Debug)]
@@ -27,9 +43,7 @@ impl PeriodicTimer {
     /// and the return value says how late it was.
     pub fn wait(&mut self) -> u64 {
         let deadline = self.next_ns;
-        let ts = libc::timespec { tv_sec: (deadline / 1_000_000_000) as libc::time_t, tv_nsec: (deadline % 1_000_000_000) as libc::c_long };
-        // SAFETY: absolute sleep on CLOCK_MONOTONIC with a valid timespec; EINTR just returns early.
-        unsafe { libc::clock_nanosleep(libc::CLOCK_MONOTONIC, libc::TIMER_ABSTIME, &ts, std::ptr::null_mut()) };
+        sleep_until_ns(deadline);
         let now = monotonic_ns();
         let late = now.saturating_sub(deadline);
         self.next_ns = if late > self.period_ns { now + self.period_ns } else { deadline + self.period_ns };
@@ -82,9 +96,9 @@ impl JitterWindow {
         }
         self.scratch.clear();
         self.scratch.extend_from_slice(&self.samples_us);
-        self.scratch.sort_by(|a, b| a.total_cmp(b));
-        let at = |p: f64| self.scratch[((self.scratch.len() - 1) as f64 * p).round() as usize];
-        (at(0.5), at(0.99), *self.scratch.last().unwrap_or(&0.0))
+        robot::stats::sort(&mut self.scratch);
+        let at = |p: f64| robot::stats::percentile_sorted(&self.scratch, p).unwrap_or(0.0);
+        (at(0.5), at(0.99), at(1.0))
     }
 
     /// Write this window's summary into `stats` and start a new window.
