@@ -54,6 +54,14 @@ impl ContactDetector {
         }
     }
 
+    /// Forget pending (not yet debounced) switches: robot time jumped, so how long they have been
+    /// pending is unknown (after a backward jump they would otherwise wait for the old time).
+    pub fn restart_debounce(&mut self) {
+        for leg in &mut self.legs {
+            leg.pending_since_ns = None;
+        }
+    }
+
     /// Bit i set: leg i in contact.
     pub fn mask(&self) -> u8 {
         self.legs.iter().enumerate().fold(0, |m, (i, l)| m | ((l.in_contact as u8) << i))

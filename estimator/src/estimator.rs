@@ -5,7 +5,7 @@
 use dynamics::{foot_kinematics_in_base, Data, Model, MotorMap};
 use glam::{DQuat, DVec3};
 use msgs::conventions::{quat_from_xyzw, quat_to_xyzw, GRAVITY_WORLD};
-use msgs::{EstimatedState, LowState, HEALTH_DEGRADED, HEALTH_STALE_INPUT};
+use msgs::{EstimatedState, LowState, HEALTH_DEGRADED, HEALTH_STALE_INPUT, HEALTH_TIME_RESET};
 use nalgebra::{DVector, Vector3};
 use robot::{NUM_LEGS, NUM_MOTORS};
 
@@ -27,6 +27,24 @@ pub enum EstimatorError {
 /// Longest step the filter integrates in one prediction (a longer gap is split), s.
 const MAX_DT: f64 = 0.005;
 
+/// Longest forward step of robot time between two `LowState`s that the filter integrates, ns.
+/// A longer step, or any backward step, is a time discontinuity (a clock reset, a restarted
+/// bridge, a corrupt time): the filter is reset instead (see [`Estimator::update`]). So one
+/// sample far in the future costs at most one reset, never an unbounded integration.
+pub const MAX_GAP_NS: u64 = 50_000_000;
+
+/// How long (robot time) the output carries [`HEALTH_TIME_RESET`] after a reset, ns.
+pub const TIME_RESET_FLAG_NS: u64 = 100_000_000;
+
+/// A time discontinuity the estimator reset on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TimeJump {
+    /// Robot time of the previous sample, ns.
+    pub from_ns: u64,
+    /// Robot time of the sample that jumped, ns.
+    pub to_ns: u64,
+}
+
 /// State estimator for the A1.
 pub struct Estimator {
     model: Model<f64>,
@@ -41,6 +59,10 @@ pub struct Estimator {
     last_robot_ns: Option<u64>,
     last_accel_world: DVec3,
     last_input: Option<LowState>,
+    time_resets: u64,
+    last_time_jump: Option<TimeJump>,
+    /// Robot time until which the output carries HEALTH_TIME_RESET.
+    time_reset_flag_until_ns: Option<u64>,
 }
 
 impl Estimator {
@@ -65,6 +87,9 @@ impl Estimator {
             last_robot_ns: None,
             last_accel_world: DVec3::ZERO,
             last_input: None,
+            time_resets: 0,
+            last_time_jump: None,
+            time_reset_flag_until_ns: None,
         })
     }
 
@@ -101,17 +126,36 @@ impl Estimator {
         let omega = DVec3::from_array(ls.imu.gyroscope);
         let accel_world = rot * DVec3::from_array(ls.imu.accelerometer) + DVec3::from_array(GRAVITY_WORLD);
 
-        self.contact.update(&ls.foot_force, ls.robot_time_ns);
+        let t_now = ls.robot_time_ns;
+        // Judged against the previous input's robot time, not the stale-input predictions' (which
+        // advance with the wall clock and may run ahead of a lock-step simulator's clock).
+        let jump = self.last_input.map(|l| l.robot_time_ns).filter(|&t| t_now < t || t_now - t > MAX_GAP_NS);
+        if jump.is_some() {
+            self.contact.restart_debounce();
+        }
+        self.contact.update(&ls.foot_force, t_now);
         let trust = self.contact.trust();
         let m = self.leg_measurement(ls, rot, omega, trust);
-        match self.last_robot_ns {
-            None => {
+        match (self.last_robot_ns, jump) {
+            (None, _) => {
                 // Initial height: the feet on the ground under the base.
                 let z = (0..NUM_LEGS).map(|i| -m.foot_offset_world[i].z + robot::FOOT_RADIUS).sum::<f64>() / NUM_LEGS as f64;
                 self.kf.reset(Vector3::new(0.0, 0.0, z), &m.foot_offset_world);
             }
-            Some(t) => {
-                let mut dt = ls.robot_time_ns.saturating_sub(t) as f64 * 1e-9;
+            (Some(_), Some(from_ns)) => {
+                // A time discontinuity: what happened in between is unknown. Restart the filter
+                // where it last was, at rest with the initial covariance, the feet re-anchored
+                // by the kinematics; flag the output for a while.
+                let p = self.kf.position();
+                self.kf.reset(p, &m.foot_offset_world);
+                self.time_resets += 1;
+                self.last_time_jump = Some(TimeJump { from_ns, to_ns: t_now });
+                self.time_reset_flag_until_ns = Some(t_now.saturating_add(TIME_RESET_FLAG_NS));
+            }
+            (Some(t), None) => {
+                // 0 ≤ t_now − t ≤ MAX_GAP_NS (t ≥ the previous input's time): at most
+                // MAX_GAP_NS / MAX_DT prediction steps.
+                let mut dt = t_now.saturating_sub(t) as f64 * 1e-9;
                 let a = Vector3::new(accel_world.x, accel_world.y, accel_world.z);
                 while dt > 0.0 {
                     let h = dt.min(MAX_DT);
@@ -121,10 +165,27 @@ impl Estimator {
                 self.kf.update(&m);
             }
         }
-        self.last_robot_ns = Some(ls.robot_time_ns);
+        self.last_robot_ns = Some(t_now);
         self.last_accel_world = accel_world;
         self.last_input = Some(*ls);
-        self.write(out, rot, omega, ls, 0);
+        let flags = match self.time_reset_flag_until_ns {
+            Some(until) if t_now < until => HEALTH_TIME_RESET,
+            _ => {
+                self.time_reset_flag_until_ns = None;
+                0
+            }
+        };
+        self.write(out, rot, omega, ls, flags);
+    }
+
+    /// Time discontinuities the filter was reset on since start (see [`MAX_GAP_NS`]).
+    pub fn time_resets(&self) -> u64 {
+        self.time_resets
+    }
+
+    /// The most recent time discontinuity, if any.
+    pub fn last_time_jump(&self) -> Option<TimeJump> {
+        self.last_time_jump
     }
 
     /// Whether a `LowState` has been fused yet.
@@ -138,13 +199,16 @@ impl Estimator {
     pub fn predict_only(&mut self, dt: f64, out: &mut EstimatedState) -> bool {
         let Some(ls) = self.last_input else { return false };
         let trust = [0.0; NUM_LEGS];
+        // A long wall-clock gap (the process was stopped) integrates at most MAX_GAP_NS; NaN or
+        // negative integrates nothing.
+        let dt = if dt.is_nan() { 0.0 } else { dt.clamp(0.0, MAX_GAP_NS as f64 * 1e-9) };
         let mut left = dt;
         while left > 0.0 {
             let h = left.min(MAX_DT);
             self.kf.predict(h, &Vector3::zeros(), &trust);
             left -= h;
         }
-        let t = self.last_robot_ns.unwrap_or(0) + (dt * 1e9) as u64;
+        let t = self.last_robot_ns.unwrap_or(0).saturating_add((dt * 1e9) as u64);
         self.last_robot_ns = Some(t);
         let q_imu = quat_from_xyzw(&ls.imu.quaternion_xyzw).normalize();
         let rot = (self.yaw_offset.unwrap_or(DQuat::IDENTITY) * q_imu).normalize();

@@ -19,5 +19,5 @@ pub mod kf;
 
 pub use config::{ContactConfig, EstimatorConfig, KfConfig, ProcessConfig};
 pub use contact::ContactDetector;
-pub use estimator::{Estimator, EstimatorError};
+pub use estimator::{Estimator, EstimatorError, TimeJump, MAX_GAP_NS, TIME_RESET_FLAG_NS};
 pub use kf::{LegMeasurement, LinearKf};

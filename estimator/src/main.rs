@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 
 use clap::Parser;
 use estimator::{Estimator, EstimatorConfig};
-use msgs::process::{init, load_config, shutdown_requested, CommonArgs, JitterWindow, RateLimiter};
+use msgs::process::{init, load_config, shutdown_requested, BusFaults, CommonArgs, JitterWindow, RateLimiter};
 use msgs::{monotonic_ns, Bus, EstimatedState, LoopStats, LowState, WaitOutcome};
 use tracing::{error, info, warn};
 
@@ -39,6 +39,7 @@ fn main() {
 }
 
 fn run(prefix: &str, cfg: &EstimatorConfig, poll: bool) -> Result<(), Box<dyn std::error::Error>> {
+    // Set-up errors (no bus, bad config) end the process; errors inside the loop never do.
     let mut est = Estimator::new(cfg)?;
     let bus = Bus::new(prefix, "estimator")?;
     let mut input = bus.subscriber::<LowState>(16)?;
@@ -46,8 +47,14 @@ fn run(prefix: &str, cfg: &EstimatorConfig, poll: bool) -> Result<(), Box<dyn st
     let mut stats_pub = bus.publisher::<LoopStats>()?;
     let stale_after = Duration::from_secs_f64(cfg.process.stale_timeout_ms * 1e-3);
     let predict_period = Duration::from_secs_f64(cfg.process.predict_period_ms * 1e-3);
-    let mut jitter = JitterWindow::new(4096, 500.0);
+    // LoopStats: `jitter_*` is the wake lateness (LowState published → processing starts),
+    // `deadline_misses` counts updates whose compute time (start → published) exceeds 500 µs.
+    let mut lateness = JitterWindow::new(4096, f64::INFINITY);
+    let mut compute = JitterWindow::new(4096, 500.0);
     let mut invalid_log = RateLimiter::new(Duration::from_secs(1));
+    let mut time_log = RateLimiter::new(Duration::from_secs(1));
+    let mut faults = BusFaults::new();
+    let mut reported_resets = 0;
     let mut last_input = Instant::now();
     let mut last_predict = Instant::now();
     let mut stale = false;
@@ -59,8 +66,12 @@ fn run(prefix: &str, cfg: &EstimatorConfig, poll: bool) -> Result<(), Box<dyn st
             // While stale, pace predictions with a plain sleep (a listener's timed wait can
             // oversleep by several ms) and poll for the input's return.
             std::thread::sleep(predict_period.saturating_sub(last_predict.elapsed()).min(predict_period));
-        } else if !poll && input.wait(stale_after)? == WaitOutcome::Interrupted {
-            continue;
+        } else if !poll {
+            match faults.check("wait on LowState", "polling in 1 ms", input.wait(stale_after)) {
+                Some(WaitOutcome::Interrupted) => continue,
+                Some(_) => {}
+                None => std::thread::sleep(Duration::from_millis(1)),
+            }
         }
         let mut got = false;
         loop {
@@ -68,12 +79,22 @@ fn run(prefix: &str, cfg: &EstimatorConfig, poll: bool) -> Result<(), Box<dyn st
                 if let Some(n) = invalid_log.check() {
                     warn!(error = %e, suppressed = n, "rejected LowState");
                 }
-            })?;
-            let Some(ls) = sample else { break };
+            });
+            // A receive error counts as no input: after `stale-timeout-ms` the output is flagged
+            // stale-input (the tracker damps) until receiving works again.
+            let Some(Some(ls)) = faults.check("receive LowState", "treated as no input", sample) else { break };
             let woke = monotonic_ns();
-            output.publish_with(|out| est.update(&ls, out))?;
-            jitter.record((monotonic_ns() - woke) as f64 / 1e3);
+            lateness.record(woke.saturating_sub(ls.header.stamp_ns) as f64 / 1e3);
+            let _ = faults.check("publish EstimatedState", "estimate dropped", output.publish_with(|out| est.update(&ls, out)));
+            compute.record((monotonic_ns() - woke) as f64 / 1e3);
             got = true;
+            if est.time_resets() != reported_resets {
+                reported_resets = est.time_resets();
+                if let (Some(j), Some(n)) = (est.last_time_jump(), time_log.check()) {
+                    let step_ms = (j.to_ns as f64 - j.from_ns as f64) * 1e-6;
+                    warn!(from_ns = j.from_ns, to_ns = j.to_ns, step_ms, resets = reported_resets, suppressed = n, "robot time jumped: filter reset");
+                }
+            }
         }
         if got {
             if stale {
@@ -89,28 +110,41 @@ fn run(prefix: &str, cfg: &EstimatorConfig, poll: bool) -> Result<(), Box<dyn st
             }
             let dt = last_predict.elapsed().as_secs_f64();
             if dt >= predict_period.as_secs_f64() && est.has_input() {
-                output.publish_with(|out| {
+                let r = output.publish_with(|out| {
                     est.predict_only(dt, out);
-                })?;
+                });
+                let _ = faults.check("publish EstimatedState", "prediction dropped", r);
                 last_predict = Instant::now();
             }
         }
         if last_stats.elapsed() > Duration::from_secs(1) {
             let s = input.stats();
-            stats_pub.publish_with(|l| {
+            let mut c = LoopStats::default();
+            compute.flush_into(&mut c);
+            let r = stats_pub.publish_with(|l| {
                 l.set_process_name("estimator");
-                jitter.flush_into(l);
+                lateness.flush_into(l);
+                l.iterations = c.iterations;
+                l.deadline_misses = c.deadline_misses;
                 l.dropped_inputs = s.lost - reported_lost;
                 l.invalid_inputs = s.invalid - reported_invalid;
                 l.state_code = stale as u32;
-            })?;
+            });
+            let _ = faults.check("publish LoopStats", "window dropped", r);
             reported_lost = s.lost;
             reported_invalid = s.invalid;
             last_stats = Instant::now();
         }
     }
     let s = input.stats();
-    info!(received = s.received, lost = s.lost, invalid = s.invalid, "estimator stopping");
-    println!("HILQR_SUMMARY {{\"received\":{},\"lost\":{},\"invalid\":{}}}", s.received, s.lost, s.invalid);
+    info!(received = s.received, lost = s.lost, invalid = s.invalid, time_resets = est.time_resets(), bus_errors = faults.total(), "estimator stopping");
+    println!(
+        "HILQR_SUMMARY {{\"received\":{},\"lost\":{},\"invalid\":{},\"time_resets\":{},\"bus_errors\":{}}}",
+        s.received,
+        s.lost,
+        s.invalid,
+        est.time_resets(),
+        faults.total()
+    );
     Ok(())
 }

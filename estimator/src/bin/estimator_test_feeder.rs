@@ -20,6 +20,16 @@ struct Args {
     gap_after: u64,
     #[arg(long, default_value_t = 100)]
     gap_ms: u64,
+    /// Robot-time discontinuities: `INDEX:TIME_NS` sets the robot time of sample INDEX to
+    /// TIME_NS (earlier: a clock reset; far later: a corrupt or far-ahead time); later samples
+    /// continue 1 ms apart from there. Repeatable.
+    #[arg(long = "jump", value_parser = parse_jump)]
+    jumps: Vec<(u64, u64)>,
+}
+
+fn parse_jump(s: &str) -> Result<(u64, u64), String> {
+    let (i, t) = s.split_once(':').ok_or("expected INDEX:TIME_NS")?;
+    Ok((i.parse().map_err(|e| format!("{e}"))?, t.parse().map_err(|e| format!("{e}"))?))
 }
 
 fn main() {
@@ -38,6 +48,9 @@ fn main() {
             timer = PeriodicTimer::new(1_000_000);
         }
         robot_ns += 1_000_000;
+        if let Some(&(_, t)) = a.jumps.iter().find(|(at, _)| *at == i) {
+            robot_ns = t;
+        }
         let nan = a.nan_every > 0 && i % a.nan_every == a.nan_every - 1;
         nans += nan as u64;
         publisher

@@ -6,6 +6,7 @@
 
 mod cli;
 mod config;
+mod faults;
 mod logging;
 mod realtime;
 mod shutdown;
@@ -14,6 +15,7 @@ mod watchdog;
 
 pub use cli::CommonArgs;
 pub use config::{load_config, ConfigError};
+pub use faults::BusFaults;
 pub use logging::{init_logging, LogGuard, RateLimiter};
 pub use realtime::{apply_realtime, RealtimeSettings};
 pub use shutdown::{install_shutdown_handler, request_shutdown, shutdown_requested};

@@ -12,8 +12,12 @@ pub const HEALTH_DEGRADED: u32 = 1 << 0;
 /// Bit in [`EstimatedState::health_flags`]: the estimator's input (`LowState`) is late; this
 /// sample is a prediction only.
 pub const HEALTH_STALE_INPUT: u32 = 1 << 1;
+/// Bit in [`EstimatedState::health_flags`]: robot time jumped (forward by more than the
+/// estimator's largest gap, or backward: a clock reset or a restarted bridge), and the filter was
+/// reset at its last estimate with zero velocity; set for a short while after the reset.
+pub const HEALTH_TIME_RESET: u32 = 1 << 2;
 /// All defined health bits.
-pub const HEALTH_ALL: u32 = HEALTH_DEGRADED | HEALTH_STALE_INPUT;
+pub const HEALTH_ALL: u32 = HEALTH_DEGRADED | HEALTH_STALE_INPUT | HEALTH_TIME_RESET;
 
 /// Number of entries of [`EstimatedState::covariance_diagonal`]: the linear KF's state
 /// (base position 3, base velocity 3, four foot positions 12).
