@@ -6,33 +6,20 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use msgs::{Bus, EstimatedState, LoopStats, HEALTH_STALE_INPUT};
+use process_tests::ChildGuard;
 
 const ESTIMATOR: &str = env!("CARGO_BIN_EXE_estimator");
 const FEEDER: &str = env!("CARGO_BIN_EXE_estimator_test_feeder");
 
-struct Kill(std::process::Child);
-impl Drop for Kill {
-    fn drop(&mut self) {
-        // SAFETY: signalling our own child.
-        unsafe { libc::kill(self.0.id() as i32, libc::SIGTERM) };
-        let _ = self.0.wait();
-    }
-}
-
 #[test]
 fn nan_samples_are_rejected_and_a_gap_is_flagged_stale_then_recovers() {
     let prefix = format!("hqt_est_{}", std::process::id());
-    let _est = Kill(Command::new(ESTIMATOR).args(["--prefix", &prefix]).env("IOX2_LOG_LEVEL", "Error").stdout(Stdio::null()).spawn().unwrap());
+    let _est = ChildGuard::start(Command::new(ESTIMATOR).args(["--prefix", &prefix]).stdout(Stdio::null()));
     let bus = Bus::new(&prefix, "est_test").unwrap();
     let mut out = bus.subscriber::<EstimatedState>(64).unwrap();
     let mut stats = bus.subscriber::<LoopStats>(64).unwrap();
     std::thread::sleep(Duration::from_millis(300));
-    let feeder = Command::new(FEEDER)
-        .args(["--prefix", &prefix, "--count", "1500", "--nan-every", "50", "--gap-after", "700", "--gap-ms", "100"])
-        .env("IOX2_LOG_LEVEL", "Error")
-        .stdout(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let feeder = ChildGuard::spawn(FEEDER, &["--prefix", &prefix, "--count", "1500", "--nan-every", "50", "--gap-after", "700", "--gap-ms", "100"]);
     let (mut phases, mut n, mut stale_seen, mut fresh_after_stale) = (Vec::new(), 0u64, 0u64, 0u64);
     let mut invalid_reported = 0;
     let mut heights = Vec::new();
@@ -61,8 +48,8 @@ fn nan_samples_are_rejected_and_a_gap_is_flagged_stale_then_recovers() {
             break;
         }
     }
-    let fo = feeder.wait_with_output().unwrap();
-    let sent: serde_json::Value = serde_json::from_str(String::from_utf8_lossy(&fo.stdout).lines().last().unwrap()).unwrap();
+    let (_, fo) = feeder.finish(Duration::from_secs(30));
+    let sent: serde_json::Value = serde_json::from_str(fo.lines().last().unwrap()).unwrap();
     // Wait for one more LoopStats window so the last rejections are reported.
     let t = Instant::now();
     while t.elapsed() < Duration::from_millis(1500) {

@@ -2,20 +2,16 @@
 #![allow(clippy::field_reassign_with_default)]
 
 use std::io::Write;
-use std::process::{Command, Output, Stdio};
+use std::process::{Command, Stdio};
+use std::time::Duration;
 
 use hal::wire::LowStateDatagram;
+use process_tests::{ChildGuard, Output};
 
 fn hal(args: &[&str], stdin: &[u8]) -> Output {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_hal"))
-        .args(args)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    child.stdin.take().unwrap().write_all(stdin).unwrap();
-    child.wait_with_output().unwrap()
+    let mut child = ChildGuard::start(Command::new(env!("CARGO_BIN_EXE_hal")).args(args).stdin(Stdio::piped()).stdout(Stdio::piped()).stderr(Stdio::piped()));
+    child.take_stdin().unwrap().write_all(stdin).unwrap(); // closed when dropped here
+    child.output(Duration::from_secs(60))
 }
 
 fn sample_state() -> [u8; 771] {
@@ -36,7 +32,7 @@ fn decode_prints_one_json_object_from_a_file_or_stdin() {
     let file = dir.join("state.bin");
     std::fs::write(&file, sample_state()).unwrap();
     for out in [hal(&["decode", file.to_str().unwrap()], b""), hal(&["decode"], &sample_state())] {
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        assert!(out.success(), "{}", String::from_utf8_lossy(&out.stderr));
         let text = String::from_utf8(out.stdout).unwrap();
         assert_eq!(text.trim().lines().count(), 1);
         let v: serde_json::Value = serde_json::from_str(text.trim()).unwrap();
@@ -59,16 +55,16 @@ fn decode_prints_one_json_object_from_a_file_or_stdin() {
 #[test]
 fn decode_refuses_wrong_length_and_crc_with_a_clear_message() {
     let out = hal(&["decode"], &sample_state()[..700]);
-    assert!(!out.status.success());
+    assert!(!out.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("700") && err.contains("771"), "{err}");
     let mut bad = sample_state();
     bad[80] ^= 0x01;
     let out = hal(&["decode"], &bad);
-    assert!(!out.status.success());
+    assert!(!out.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("CRC"));
     let out = hal(&["decode", "--ignore-crc"], &bad);
-    assert!(out.status.success());
+    assert!(out.success());
     assert!(String::from_utf8_lossy(&out.stdout).contains("\"crc_ok\":false"));
 }
 
@@ -77,10 +73,10 @@ fn encode_writes_610_bytes_that_decode_back() {
     let motor = r#"{"q": 0.9, "dq": 0.0, "tau": -0.65, "kp": 5.0, "kd": 1.0}"#;
     let json = format!(r#"{{"motors": [{}]}}"#, [motor; 12].join(","));
     let out = hal(&["encode"], json.as_bytes());
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(out.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert_eq!(out.stdout.len(), 610);
     let back = hal(&["decode", "--kind", "cmd"], &out.stdout);
-    assert!(back.status.success());
+    assert!(back.success());
     let v: serde_json::Value = serde_json::from_slice(&back.stdout).unwrap();
     // −0.65 N·m → trunc(−166.4) = −166 counts → −0.6484375 N·m.
     assert_eq!(v["motors"][7]["tau"], -0.6484375);
@@ -88,17 +84,17 @@ fn encode_writes_610_bytes_that_decode_back() {
 
     let over = format!(r#"{{"motors": [{}]}}"#, [r#"{"kp": 5000.0}"#; 12].join(","));
     let out = hal(&["encode", "--strict"], over.as_bytes());
-    assert!(!out.status.success());
+    assert!(!out.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("saturated"));
     let out = hal(&["encode"], b"{\"motors\": 3}");
-    assert!(!out.status.success());
+    assert!(!out.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("invalid LowCmd JSON"));
 }
 
 #[test]
 fn print_config_shows_the_defaults() {
     let out = hal(&["--print-config"], b"");
-    assert!(out.status.success());
+    assert!(out.success());
     let text = String::from_utf8(out.stdout).unwrap();
     let cfg: hal::HalConfig = toml::from_str(&text).unwrap();
     assert_eq!(cfg, hal::HalConfig::default());

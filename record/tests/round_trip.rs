@@ -3,9 +3,10 @@
 //! If the recorder dropped or reordered samples, if replay changed payload bytes, or if a killed
 //! recorder left an unreadable file, these comparisons would fail.
 
-use std::process::{Child, Command, Stdio};
+use std::process::{Command, Stdio};
 use std::time::Duration;
 
+use process_tests::ChildGuard;
 use record::{read_recording, reader::read_bytes, TopicKind};
 
 const RECORD: &str = env!("CARGO_BIN_EXE_record");
@@ -15,14 +16,19 @@ fn prefix(tag: &str) -> String {
     format!("hqt_rec_{tag}_{}", std::process::id())
 }
 
-fn spawn(exe: &str, args: &[&str]) -> Child {
-    Command::new(exe).args(args).env("IOX2_LOG_LEVEL", "Error").stdout(Stdio::null()).spawn().expect("spawn")
+/// Start a process whose guard kills it if the test fails before `stop`.
+fn spawn(exe: &str, args: &[&str]) -> ChildGuard {
+    ChildGuard::start(Command::new(exe).args(args).stdout(Stdio::null()))
 }
 
-fn stop(mut c: Child, sig: i32) {
-    // SAFETY: signalling our own child.
-    unsafe { libc::kill(c.id() as i32, sig) };
-    let _ = c.wait();
+/// Signal the process and wait for it (killed after 10 s).
+fn stop(c: ChildGuard, sig: i32) {
+    let _ = c.stop(sig, Duration::from_secs(10));
+}
+
+/// Run a process to its end (killed after 60 s); whether it succeeded.
+fn run(exe: &str, args: &[&str]) -> bool {
+    spawn(exe, args).output(Duration::from_secs(60)).success()
 }
 
 fn tmp(name: &str) -> std::path::PathBuf {
@@ -41,8 +47,7 @@ fn recording_replayed_onto_a_new_prefix_records_the_same_samples() {
     let (f1, f2) = (tmp("first.mcap"), tmp("second.mcap"));
     let rec1 = spawn(RECORD, &["capture", "--prefix", &p1, "--out", f1.to_str().unwrap()]);
     std::thread::sleep(Duration::from_millis(400));
-    let st = spawn(FEEDER, &["--prefix", &p1, "--count", &N.to_string()]).wait().unwrap();
-    assert!(st.success());
+    assert!(run(FEEDER, &["--prefix", &p1, "--count", &N.to_string()]));
     std::thread::sleep(Duration::from_millis(300));
     stop(rec1, libc::SIGTERM);
     let first = read_recording(&f1).unwrap();
@@ -53,13 +58,7 @@ fn recording_replayed_onto_a_new_prefix_records_the_same_samples() {
 
     let rec2 = spawn(RECORD, &["capture", "--prefix", &p2, "--out", f2.to_str().unwrap()]);
     std::thread::sleep(Duration::from_millis(400));
-    let status = Command::new(RECORD)
-        .args(["replay", "--prefix", &p2, f1.to_str().unwrap(), "--speed", "1.0"])
-        .env("IOX2_LOG_LEVEL", "Error")
-        .stdout(Stdio::null())
-        .status()
-        .unwrap();
-    assert!(status.success());
+    assert!(run(RECORD, &["replay", "--prefix", &p2, f1.to_str().unwrap(), "--speed", "1.0"]));
     std::thread::sleep(Duration::from_millis(300));
     stop(rec2, libc::SIGTERM);
     let second = read_recording(&f2).unwrap();
@@ -90,8 +89,7 @@ fn a_truncated_recording_is_read_up_to_its_last_complete_chunk_and_says_where_it
     let f = tmp("trunc.mcap");
     let rec = spawn(RECORD, &["capture", "--prefix", &p, "--out", f.to_str().unwrap(), "--chunk-bytes", "65536"]);
     std::thread::sleep(Duration::from_millis(400));
-    let st = spawn(FEEDER, &["--prefix", &p, "--count", &N.to_string()]).wait().unwrap();
-    assert!(st.success());
+    assert!(run(FEEDER, &["--prefix", &p, "--count", &N.to_string()]));
     std::thread::sleep(Duration::from_millis(300));
     stop(rec, libc::SIGTERM);
     let full = std::fs::read(&f).unwrap();

@@ -8,34 +8,25 @@
 //! The commander also sends an invalid LowCmd now and then: the bridge counts it in LoopStats.
 
 use std::io::Write;
-use std::process::{Child, Command, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use msgs::{monotonic_ns, Bus, LoopStats, LowCmd, LowState};
+use process_tests::ChildGuard;
 use robot::wire::{MODE_DAMPING, MODE_SERVO};
 
-/// Kills the child when the test ends, however it ends.
-struct Proc(Child);
-
-impl Drop for Proc {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
-
-fn spawn(exe: &str, prefix: &str, extra: &[&str]) -> Proc {
-    let child = Command::new(exe)
-        .arg("--prefix")
-        .arg(prefix)
-        .args(extra)
-        .env("HILQR_LOG", "warn")
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::inherit())
-        .spawn()
-        .unwrap_or_else(|e| panic!("cannot start {exe}: {e}"));
-    Proc(child)
+/// Start `exe --prefix <prefix> extra…`; the guard kills it when the test ends, however it ends.
+fn spawn(exe: &str, prefix: &str, extra: &[&str]) -> ChildGuard {
+    ChildGuard::start(
+        Command::new(exe)
+            .arg("--prefix")
+            .arg(prefix)
+            .args(extra)
+            .env("HILQR_LOG", "warn")
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::inherit()),
+    )
 }
 
 fn config_file(prefix: &str, body: &str) -> std::path::PathBuf {
@@ -117,17 +108,9 @@ impl Observer {
     }
 }
 
-fn stop(mut bridge: Proc) -> String {
+fn stop(bridge: ChildGuard) -> String {
     // SIGTERM: a clean shutdown that prints the summary line.
-    unsafe { libc::kill(bridge.0.id() as i32, libc::SIGTERM) };
-    let out = bridge.0.stdout.take();
-    let _ = bridge.0.wait();
-    let mut text = String::new();
-    if let Some(mut o) = out {
-        use std::io::Read;
-        let _ = o.read_to_string(&mut text);
-    }
-    text
+    bridge.stop(libc::SIGTERM, Duration::from_secs(10)).1
 }
 
 #[test]

@@ -4,7 +4,7 @@
 #![allow(dead_code)]
 
 use std::io::{BufRead, BufReader};
-use std::process::{Child, Command, Stdio};
+use std::process::{Command, Stdio};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::mpsc::{channel, Receiver};
 use std::sync::{Arc, Mutex};
@@ -12,6 +12,7 @@ use std::time::{Duration, Instant};
 
 use hal::fake_robot::{CommandRecord, FakeRobot};
 use hal::safety::CommandKind;
+use process_tests::ChildGuard;
 
 static COUNTER: AtomicUsize = AtomicUsize::new(0);
 static SERIAL: Mutex<()> = Mutex::new(());
@@ -42,31 +43,26 @@ impl Drop for Prefix {
     }
 }
 
-/// A child process killed on drop, with its stdout lines on a channel and stderr kept.
+/// A child process (killed on drop by its [`ChildGuard`]), with its stdout lines on a channel and
+/// stderr kept.
 pub struct Proc {
-    pub child: Child,
+    pub child: ChildGuard,
     pub stdout: Receiver<String>,
     pub stderr: Arc<Mutex<String>>,
 }
 
 impl Proc {
     fn spawn(mut cmd: Command) -> Self {
-        let mut child = cmd
-            .env("IOX2_LOG_LEVEL", "Error")
-            .stdin(Stdio::null())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .expect("spawn");
+        let mut child = ChildGuard::start(cmd.stdin(Stdio::null()).stdout(Stdio::piped()).stderr(Stdio::piped()));
         let (tx, stdout) = channel();
-        let out = child.stdout.take().unwrap();
+        let out = child.take_stdout().unwrap();
         std::thread::spawn(move || {
             for line in BufReader::new(out).lines().map_while(Result::ok) {
                 let _ = tx.send(line);
             }
         });
         let stderr = Arc::new(Mutex::new(String::new()));
-        let err = child.stderr.take().unwrap();
+        let err = child.take_stderr().unwrap();
         let sink = Arc::clone(&stderr);
         std::thread::spawn(move || {
             for line in BufReader::new(err).lines().map_while(Result::ok) {
@@ -98,15 +94,14 @@ impl Proc {
 
     /// Send SIGTERM.
     pub fn terminate(&self) {
-        // SAFETY: plain kill(2) on our own child's pid.
-        unsafe { libc::kill(self.child.id() as i32, libc::SIGTERM) };
+        self.child.signal(libc::SIGTERM);
     }
 
     /// Wait for the exit (panics after `timeout`); returns success and the remaining stdout.
     pub fn wait_exit(&mut self, timeout: Duration) -> (bool, Vec<String>) {
         let end = Instant::now() + timeout;
         loop {
-            if let Some(status) = self.child.try_wait().expect("try_wait") {
+            if let Some(status) = self.child.try_wait() {
                 std::thread::sleep(Duration::from_millis(50)); // let the reader threads finish
                 return (status.success(), self.stdout.try_iter().collect());
             }
@@ -115,13 +110,6 @@ impl Proc {
             }
             std::thread::sleep(Duration::from_millis(5));
         }
-    }
-}
-
-impl Drop for Proc {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
     }
 }
 
