@@ -125,6 +125,9 @@ fn damping_within_50ms_of_losing_states_or_the_command_feeder() {
     let gap = damp.at - t_silent;
     let allowance = 5 * MS + max_gap(&log, t_silent, damp.at);
     assert!(gap <= TIMEOUT + allowance, "state loss → damping took {gap:?} (allowance {allowance:?})");
+    // And not earlier than the timeout: the last state reached hal at most a period or two before
+    // the robot went silent, so damping comes ≥ 50 ms − 5 ms after that (a 30 ms timeout fails).
+    assert!(gap >= TIMEOUT - 5 * MS, "state loss → damping after only {gap:?}: earlier than the 50 ms state timeout");
     // States return: not latched, the feeder's commands go out again.
     let t_back = Instant::now();
     robot.shared().answering.store(true, Ordering::SeqCst);
@@ -133,8 +136,7 @@ fn damping_within_50ms_of_losing_states_or_the_command_feeder() {
 
     // The feeder is killed: the last fresh command is held for at most 50 ms, then damping.
     let t_kill = Instant::now();
-    commander.child.kill().unwrap();
-    let _ = commander.child.wait();
+    commander.child.kill();
     let damp2 = wait_kind(&robot, CommandKind::Damping, t_kill, Duration::from_secs(2)).expect("damping after the feeder died");
     std::thread::sleep(Duration::from_millis(100));
     let log = robot.log();
