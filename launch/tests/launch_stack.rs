@@ -1,9 +1,12 @@
-//! The launcher starting real processes: the default stack runs to its scenario end and reports
-//! every child's summary; a crashing process is restarted up to its limit and then fails the
+//! The launcher starting real processes: the default stack (the main job) stands, rejects its push
+//! and reports the referee's verdict; the demo stack runs to its scenario end and reports every
+//! child's summary; a crashing process is restarted up to its limit and then fails the
 //! stack; Ctrl-C stops everything with the summary still printed last.
 
 use std::process::{Command, Stdio};
 use std::time::Duration;
+
+use process_tests::ChildGuard;
 
 const LAUNCH: &str = env!("CARGO_BIN_EXE_launch");
 
@@ -18,12 +21,60 @@ fn out_dir(tag: &str) -> std::path::PathBuf {
 
 fn run(args: &[&str]) -> (Option<i32>, String) {
     let dir = out_dir(&args.join("_").replace(['/', ' '], ""));
-    let out = Command::new(LAUNCH).args(args).arg("--out-dir").arg(&dir).stderr(Stdio::inherit()).output().expect("run launch");
-    (out.status.code(), String::from_utf8_lossy(&out.stdout).into_owned())
+    ChildGuard::start(Command::new(LAUNCH).args(args).arg("--out-dir").arg(&dir).stdout(Stdio::piped()).stderr(Stdio::inherit())).finish(Duration::from_secs(300))
 }
 
 #[test]
-fn default_stack_runs_to_the_scenario_end_and_prints_the_summary_last() {
+fn the_default_stack_stands_takes_the_push_and_reports_the_referees_summary() {
+    let _serial = process_tests::serial();
+    // No stack argument: the embedded default stack, the main job (binaries from
+    // `cargo build --workspace --bins`, as the README's test command builds them).
+    let (code, out) = run(&["--no-build", "--json"]);
+    let s = last_json(&out);
+    assert_eq!(code, Some(0), "{out}");
+    assert_eq!(s["stack"], "stand_push", "{s}");
+    assert_eq!(s["outcome"], "scenario_end", "{s}");
+    assert_eq!(s["ok"], true, "{s}");
+    // The referee's verdict on the true state, as the README's table shows it.
+    assert_eq!(s["fell"], false, "{s}");
+    assert_eq!(s["scenario_success"], true, "{s}");
+    let dev = s["max_lateral_dev_m"].as_f64().expect("max_lateral_dev_m");
+    assert!((0.03..=0.1).contains(&dev), "lateral deviation {dev} m: the push must be felt and rejected\n{s}");
+    assert!(s["final_offset_m"].as_f64().expect("final_offset_m") < 0.01, "{s}");
+    assert!(s["max_foot_slip_m"].as_f64().expect("max_foot_slip_m") < 0.02, "{s}");
+    assert!(s["end_to_end_latency_p99_us"].as_f64().is_some_and(|l| l > 0.0), "{s}");
+    assert!(s["summaries"]["tracker"]["ticks"].as_u64().unwrap() > 5000, "{s}");
+    // The recording is the evidence the plots show: lossless.
+    assert_eq!(s["recorder_lost"], 0, "the recorder lost samples\n{s}");
+    let dir = std::path::PathBuf::from(s["out_dir"].as_str().unwrap());
+    assert!(dir.join("plots/base_position.svg").is_file(), "plot missing");
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn the_10_s_stand_is_recorded_without_losing_a_sample() {
+    let _serial = process_tests::serial();
+    let stack = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("stacks/stand_10s.toml");
+    let (code, out) = run(&[stack.to_str().unwrap(), "--no-build", "--json"]);
+    let s = last_json(&out);
+    assert_eq!(code, Some(0), "{out}");
+    assert_eq!(s["outcome"], "scenario_end", "{s}");
+    let ticks = s["summaries"]["sim_bridge"]["ticks"].as_u64().expect("sim_bridge ticks");
+    assert!(ticks >= 10_000, "{s}");
+    let rec = &s["summaries"]["recorder"];
+    let n = |topic: &str| rec["messages_by_topic"][topic].as_u64().unwrap_or(0);
+    // Every LowState and GroundTruth the bridge published, and an estimate and a command for each
+    // tick (lock-step: the bridge advances only on the answer), are in the recording.
+    assert_eq!(s["recorder_lost"], 0, "the recorder lost samples\n{rec}");
+    assert_eq!(n("low_state"), ticks, "{rec}");
+    assert_eq!(n("ground_truth"), ticks, "{rec}");
+    assert!(n("estimated_state") >= ticks, "{rec}");
+    assert!(n("low_cmd") >= ticks, "{rec}");
+    let _ = std::fs::remove_dir_all(s["out_dir"].as_str().unwrap());
+}
+
+#[test]
+fn the_demo_stack_runs_to_the_scenario_end_and_prints_the_summary_last() {
     let (code, out) = run(&["--demo", "--no-build", "--json"]);
     let s = last_json(&out);
     assert_eq!(code, Some(0), "{out}");
@@ -94,16 +145,11 @@ bin = "demo_talker"
 args = ["--count", "1000000"]
 "#,
     );
-    let child = Command::new(LAUNCH)
-        .args([stack.to_str().unwrap(), "--no-build", "--json", "--out-dir", out_dir("int").to_str().unwrap()])
-        .stdout(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let child = ChildGuard::start(
+        Command::new(LAUNCH).args([stack.to_str().unwrap(), "--no-build", "--json", "--out-dir", out_dir("int").to_str().unwrap()]).stdout(Stdio::piped()),
+    );
     std::thread::sleep(Duration::from_millis(800));
-    // SAFETY: signalling our own child.
-    unsafe { libc::kill(child.id() as i32, libc::SIGINT) };
-    let out = child.wait_with_output().unwrap();
-    let text = String::from_utf8_lossy(&out.stdout);
+    let (_, text) = child.stop(libc::SIGINT, Duration::from_secs(30));
     let s = last_json(&text);
     assert_eq!(s["outcome"], "interrupted");
     // The talker got SIGTERM, stopped its loop cleanly and reported how much it sent.

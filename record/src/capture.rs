@@ -1,13 +1,16 @@
 //! Subscribing every topic of a prefix and writing what arrives.
 //!
 //! The recorder is just another subscriber: every service uses safe overflow, so a recorder that
-//! falls behind loses its own oldest samples (counted from sequence gaps) and never slows a
-//! publisher. It records samples unvalidated — a recording of a fault should contain the fault.
+//! falls behind loses its own oldest samples (counted from sequence gaps, reported as `lost`) and
+//! never slows a publisher. To keep up, `record capture` only copies samples out of its buffers
+//! (the largest each topic allows) and leaves compression and the disk to a writer thread
+//! ([`crate::writer::BackgroundWriter`]). It records samples unvalidated — a recording of a fault
+//! should contain the fault.
 
 use msgs::{Bus, BusError, Topic, TopicSubscriber};
 
-use crate::kind::TopicKind;
-use crate::writer::{McapRecorder, RecordError};
+use crate::kind::{as_bytes, TopicKind};
+use crate::writer::{RecordError, SampleSink};
 
 /// Why capture failed.
 #[derive(Debug, thiserror::Error)]
@@ -23,7 +26,7 @@ pub enum CaptureError {
 /// One subscribed topic.
 trait Tap {
     fn kind(&self) -> TopicKind;
-    fn drain(&mut self, out: &mut McapRecorder) -> Result<usize, CaptureError>;
+    fn drain(&mut self, out: &mut dyn SampleSink) -> Result<usize, CaptureError>;
     fn lost(&self) -> u64;
 }
 
@@ -36,10 +39,11 @@ impl<T: Topic> Tap for TopicTap<T> {
     fn kind(&self) -> TopicKind {
         self.kind
     }
-    fn drain(&mut self, out: &mut McapRecorder) -> Result<usize, CaptureError> {
+    fn drain(&mut self, out: &mut dyn SampleSink) -> Result<usize, CaptureError> {
         let mut n = 0;
         while let Some(s) = self.sub.receive_unvalidated()? {
-            out.write(self.kind, s.payload())?;
+            let p = s.payload();
+            out.put(self.kind, p.header(), as_bytes(p))?;
             n += 1;
         }
         Ok(n)
@@ -67,8 +71,8 @@ impl Capture {
         Ok(Self { taps })
     }
 
-    /// Write everything that has arrived; returns the number of samples written.
-    pub fn drain(&mut self, out: &mut McapRecorder) -> Result<usize, CaptureError> {
+    /// Hand everything that has arrived to `out`; returns the number of samples.
+    pub fn drain(&mut self, out: &mut dyn SampleSink) -> Result<usize, CaptureError> {
         let mut n = 0;
         for t in &mut self.taps {
             n += t.drain(out)?;

@@ -6,6 +6,7 @@ use std::time::{Duration, Instant};
 use clap::{Parser, Subcommand};
 use msgs::process::{init, shutdown_requested, CommonArgs};
 use msgs::Bus;
+use record::writer::BackgroundWriter;
 use record::{plot_recording, read_recording, replay, topic_csv, Capture, McapRecorder, Pace, TopicKind};
 use tracing::{info, warn};
 
@@ -112,20 +113,22 @@ fn main() {
             let topics = parse_topics(&topics);
             let bus = Bus::new(&ctx.prefix, "record").unwrap_or_else(|e| fail(&e.to_string()));
             let mut capture = Capture::new(&bus, &topics).unwrap_or_else(|e| fail(&e.to_string()));
-            let mut rec = McapRecorder::create(&out, &topics, chunk_bytes).unwrap_or_else(|e| fail(&e.to_string()));
+            let rec = McapRecorder::create(&out, &topics, chunk_bytes).unwrap_or_else(|e| fail(&e.to_string()));
+            // Compression and the disk on their own thread: this loop only copies samples out of
+            // the subscriber buffers, so a zstd chunk or a flush never lets them overflow.
+            let mut rec = BackgroundWriter::spawn(rec, Duration::from_millis(200));
             info!(file = %out.display(), prefix = %ctx.prefix, "recording");
             let start = Instant::now();
-            let mut last_flush = Instant::now();
             while !shutdown_requested() && (duration_s <= 0.0 || start.elapsed().as_secs_f64() < duration_s) {
-                if let Err(e) = capture.drain(&mut rec) {
-                    warn!(error = %e, "recording stopped");
-                    break;
+                match capture.drain(&mut rec) {
+                    Err(e) => {
+                        warn!(error = %e, "recording stopped");
+                        break;
+                    }
+                    // Idle: sleep briefly (a busy stack is drained back to back).
+                    Ok(0) => std::thread::sleep(Duration::from_micros(200)),
+                    Ok(_) => {}
                 }
-                if last_flush.elapsed() > Duration::from_millis(200) {
-                    let _ = rec.flush();
-                    last_flush = Instant::now();
-                }
-                std::thread::sleep(Duration::from_micros(500));
             }
             let _ = capture.drain(&mut rec);
             let lost = capture.lost();
@@ -141,10 +144,24 @@ fn main() {
                 println!("  {:<18} {:>8} msgs {:>9.1} Hz {:>10.2} MB raw  lost {l}", k.short_name(), c.messages, rate, c.bytes as f64 / 1e6);
                 per_topic.insert(k.short_name().into(), serde_json::json!({"messages": c.messages, "rate_hz": rate, "raw_bytes": c.bytes, "lost": l}));
             }
-            if json {
-                println!("{}", serde_json::json!({"file": out.display().to_string(), "seconds": secs, "file_bytes": size, "topics": per_topic}));
+            let messages: u64 = counts.iter().map(|(_, c)| c.messages).sum();
+            let lost_total: u64 = lost.iter().map(|(_, l)| l).sum();
+            if lost_total > 0 {
+                warn!(lost = lost_total, "the recording is missing samples (subscriber buffers overflowed)");
             }
-            println!("HILQR_SUMMARY {}", serde_json::json!({"file": out.display().to_string(), "file_bytes": size}));
+            println!("  {:<18} {:>8} msgs, lost {lost_total}", "total", messages);
+            if json {
+                println!("{}", serde_json::json!({"file": out.display().to_string(), "seconds": secs, "file_bytes": size, "messages": messages, "lost": lost_total, "topics": per_topic}));
+            }
+            let lost_by_topic: serde_json::Map<String, serde_json::Value> = lost.iter().map(|(k, l)| (k.short_name().to_string(), (*l).into())).collect();
+            let messages_by_topic: serde_json::Map<String, serde_json::Value> = counts.iter().map(|(k, c)| (k.short_name().to_string(), c.messages.into())).collect();
+            println!(
+                "HILQR_SUMMARY {}",
+                serde_json::json!({
+                    "file": out.display().to_string(), "file_bytes": size, "messages": messages, "lost": lost_total,
+                    "messages_by_topic": messages_by_topic, "lost_by_topic": lost_by_topic,
+                })
+            );
         }
         Cmd::Replay { common, file, topics, speed, step_topic, await_topic, step_timeout_ms } => {
             let ctx = init("replay", &common);

@@ -5,8 +5,12 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::Path;
 
+use std::sync::mpsc;
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
 use mcap::records::MessageHeader;
-use msgs::Topic;
+use msgs::{Header, Topic};
 
 use crate::kind::{as_bytes, TopicKind, MESSAGE_ENCODING, SCHEMA_ENCODING};
 
@@ -73,9 +77,12 @@ impl McapRecorder {
 
     /// Write one sample; log and publish time are its header stamp, the sequence its header seq.
     pub fn write<T: Topic>(&mut self, kind: TopicKind, sample: &T) -> Result<(), RecordError> {
+        self.write_bytes(kind, sample.header(), as_bytes(sample))
+    }
+
+    /// Write one sample given as its bytes (`data` must be a `kind` sample with header `h`).
+    pub fn write_bytes(&mut self, kind: TopicKind, h: &Header, data: &[u8]) -> Result<(), RecordError> {
         let Some(&channel_id) = self.channels.get(&kind) else { return Ok(()) };
-        let h = sample.header();
-        let data = as_bytes(sample);
         let header = MessageHeader { channel_id, sequence: h.seq as u32, log_time: h.stamp_ns, publish_time: h.stamp_ns };
         self.writer
             .write_to_known_channel(&header, data)
@@ -106,5 +113,81 @@ impl McapRecorder {
         let mut inner = self.writer.into_inner();
         inner.flush().map_err(|e| RecordError::Write { path: self.path.clone(), message: e.to_string() })?;
         Ok(self.counts)
+    }
+}
+
+/// Where captured samples go: written at once ([`McapRecorder`]) or handed to a writer thread
+/// ([`BackgroundWriter`]).
+pub trait SampleSink {
+    /// Take one sample (`data`: the bytes of a `kind` sample whose header is `h`).
+    fn put(&mut self, kind: TopicKind, h: &Header, data: &[u8]) -> Result<(), RecordError>;
+}
+
+impl SampleSink for McapRecorder {
+    fn put(&mut self, kind: TopicKind, h: &Header, data: &[u8]) -> Result<(), RecordError> {
+        self.write_bytes(kind, h, data)
+    }
+}
+
+struct Item {
+    kind: TopicKind,
+    header: Header,
+    data: Vec<u8>,
+}
+
+/// An [`McapRecorder`] on its own thread: `put` only copies the sample into a queue, so the thread
+/// draining the subscribers never waits for compression or the disk (a zstd chunk or a flush would
+/// otherwise stall it while 1 kHz subscriber buffers fill up). The queue is unbounded: a writer
+/// slower than the stack for a whole run costs memory, never samples.
+pub struct BackgroundWriter {
+    tx: Option<mpsc::Sender<Item>>,
+    handle: Option<JoinHandle<Result<BTreeMap<TopicKind, TopicCount>, RecordError>>>,
+    path: String,
+}
+
+impl BackgroundWriter {
+    /// Move `rec` onto a writer thread that also flushes completed chunks every `flush_every`.
+    pub fn spawn(mut rec: McapRecorder, flush_every: Duration) -> Self {
+        let path = rec.path.clone();
+        let (tx, rx) = mpsc::channel::<Item>();
+        let handle = std::thread::Builder::new()
+            .name("record-writer".into())
+            .spawn(move || {
+                let mut last_flush = Instant::now();
+                loop {
+                    match rx.recv_timeout(flush_every) {
+                        Ok(it) => rec.write_bytes(it.kind, &it.header, &it.data)?,
+                        Err(mpsc::RecvTimeoutError::Timeout) => {}
+                        Err(mpsc::RecvTimeoutError::Disconnected) => break,
+                    }
+                    if last_flush.elapsed() >= flush_every {
+                        rec.flush()?;
+                        last_flush = Instant::now();
+                    }
+                }
+                rec.finish()
+            })
+            .expect("spawn the writer thread");
+        Self { tx: Some(tx), handle: Some(handle), path }
+    }
+
+    fn stopped(&self) -> RecordError {
+        RecordError::Write { path: self.path.clone(), message: "the writer thread stopped".into() }
+    }
+
+    /// Write what is queued, close the file and return the counters (or the writer's error).
+    pub fn finish(mut self) -> Result<BTreeMap<TopicKind, TopicCount>, RecordError> {
+        drop(self.tx.take());
+        match self.handle.take().map(JoinHandle::join) {
+            Some(Ok(r)) => r,
+            _ => Err(self.stopped()),
+        }
+    }
+}
+
+impl SampleSink for BackgroundWriter {
+    fn put(&mut self, kind: TopicKind, h: &Header, data: &[u8]) -> Result<(), RecordError> {
+        let tx = self.tx.as_ref().ok_or_else(|| self.stopped())?;
+        tx.send(Item { kind, header: *h, data: data.to_vec() }).map_err(|_| self.stopped())
     }
 }
