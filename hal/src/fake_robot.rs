@@ -4,7 +4,8 @@
 //!
 //! It binds only the loopback address (an ephemeral port) and never sends anywhere but back to the
 //! sender of a command. Knobs (atomics, changeable while it runs): stay silent, corrupt the CRC of
-//! every n-th reply, send a short datagram every n-th reply, press remote keys, report a power draw.
+//! every n-th reply, send a short datagram every n-th reply, press remote keys, report a power draw,
+//! shift the tick (an MCU tick reset) or send one tick far ahead.
 
 use std::net::{SocketAddr, UdpSocket};
 use std::sync::atomic::{AtomicBool, AtomicU16, AtomicU32, AtomicU64, Ordering};
@@ -78,6 +79,11 @@ pub struct FakeShared {
     pub tau_est_counts: AtomicU32,
     /// See [`Self::tau_est_counts`].
     pub dq_mrad_s: AtomicU32,
+    /// Added (wrapping) to every tick from now on: a value that moves the tick back by more than
+    /// it has advanced models an MCU tick reset.
+    pub tick_offset: AtomicU32,
+    /// Added to the next reply's tick only, then cleared: one valid datagram with a tick far ahead.
+    pub tick_jump_once: AtomicU32,
     /// Counters.
     pub counters: FakeCounters,
     /// Every command received, in order.
@@ -184,7 +190,8 @@ fn serve(socket: UdpSocket, s: Arc<FakeShared>, start_tick: u32) {
                 }
             }
             last_tick = Some(tick);
-            state.tick = tick;
+            let once = s.tick_jump_once.swap(0, Ordering::SeqCst);
+            state.tick = tick.wrapping_add(s.tick_offset.load(Ordering::SeqCst)).wrapping_add(once);
             let tau = s.tau_est_counts.load(Ordering::Relaxed) as i16;
             let dq = s.dq_mrad_s.load(Ordering::Relaxed) as f32 / 1000.0;
             for m in &mut state.motors[..NUM_MOTORS] {

@@ -10,4 +10,4 @@ mod tick;
 
 pub use command::{datagram_to_low_cmd, encode_scaled, low_cmd_to_datagram, Clip, Saturation};
 pub use state::{datagram_to_low_state, low_state_to_datagram, FootForceCalibration};
-pub use tick::{TickStep, TickUnwrapper};
+pub use tick::{TickStep, TickUnwrapper, MAX_FORWARD_US, RESYNC_AFTER};

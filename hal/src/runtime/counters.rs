@@ -19,9 +19,12 @@ pub struct Counters {
     pub bad_level_flag: u64,
     /// Well-formed datagrams whose values fail `LowState::validate` (NaN, bad quaternion; dropped).
     pub invalid_state: u64,
-    /// Valid datagrams whose tick is not later than the last published one (duplicate or
-    /// reordered; dropped).
+    /// Valid datagrams whose tick is not on the current timeline (duplicate, reordered, or far
+    /// ahead / reset and not yet confirmed; dropped).
     pub stale_state: u64,
+    /// Times the tick unwrapper followed a new timeline (tick reset, or a gap longer than
+    /// `MAX_FORWARD_US` confirmed by `RESYNC_AFTER` ticks).
+    pub tick_resyncs: u64,
     /// Valid datagrams superseded by a newer one in the same cycle (not published).
     pub superseded_state: u64,
     /// socket `recv` errors other than "would block".

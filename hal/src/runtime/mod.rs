@@ -116,6 +116,7 @@ struct Hal<'a> {
     log_tx: RateLimiter,
     log_limits: RateLimiter,
     log_bus: RateLimiter,
+    log_tick: RateLimiter,
 }
 
 impl<'a> Hal<'a> {
@@ -151,6 +152,7 @@ impl<'a> Hal<'a> {
             log_tx: RateLimiter::new(second),
             log_limits: RateLimiter::new(second),
             log_bus: RateLimiter::new(second),
+            log_tick: RateLimiter::new(second),
         })
     }
 
@@ -229,9 +231,17 @@ impl<'a> Hal<'a> {
     fn publish_newest_state(&mut self, now: u64) {
         let Some(d) = self.newest.take() else { return };
         let (time_us, step) = self.ticks.peek(d.tick);
-        if matches!(step, TickStep::Same | TickStep::Backward(_)) {
+        if !step.accepted() {
+            // Not published; remembered by the unwrapper as a possible new timeline (a tick
+            // reset or a long gap is followed after RESYNC_AFTER consistent ticks).
+            self.ticks.update(d.tick);
             self.counters.stale_state += 1;
             self.window_dropped += 1;
+            if matches!(step, TickStep::Jump(_)) || matches!(step, TickStep::Backward(b) if b > crate::mapping::MAX_FORWARD_US) {
+                if let Some(more) = self.log_tick.check() {
+                    warn!(tick = d.tick, ?step, suppressed = more, "state tick off the current timeline: dropped (resynchronising after {} consistent ticks)", crate::mapping::RESYNC_AFTER);
+                }
+            }
             return;
         }
         datagram_to_low_state(&d, time_us.saturating_mul(1000), &self.cfg.foot_force, &mut self.state);
@@ -244,7 +254,10 @@ impl<'a> Hal<'a> {
             }
             return;
         }
-        self.ticks.update(d.tick);
+        if self.ticks.update(d.tick).1 == TickStep::Resync {
+            self.counters.tick_resyncs += 1;
+            warn!(tick = d.tick, robot_time_us = self.ticks.time_us(), "state tick resynchronised to a new timeline (tick reset or long gap)");
+        }
         let remote = WirelessRemote::parse(&d.wireless_remote);
         if let Some(latch) = self.supervisor.on_state(now, &self.state, &remote) {
             self.counters.trips += 1;

@@ -53,7 +53,9 @@ impl Default for SafetyConfig {
             state_timeout_ms: 50.0,
             damping_kd: 3.0,
             power_protect: true,
-            power_factor: 10.0,
+            // The SDK's advice for first runs: factor 1 (100 W); raise it once the robot is known
+            // to behave.
+            power_factor: 1.0,
             estop_buttons: vec!["L2".into(), "B".into()],
             reset_buttons: vec!["L2".into(), "A".into()],
             shutdown_damping_ms: 200.0,
@@ -389,6 +391,21 @@ mod tests {
         assert_eq!(s.reset(), Some(Latch::PowerProtect));
         assert_eq!(s.power_count(), 0);
         assert_eq!(s.decide(19 * MS), Action::Forward);
+    }
+
+    #[test]
+    fn default_power_protect_is_the_sdks_first_run_factor_1() {
+        assert_eq!(SafetyConfig::default().power_factor, 1.0);
+        // 12 joints × 2 N·m × 10 rad/s = 240 W: over factor 1's 100 W, far under factor 10's 1000 W.
+        let mut s = sup();
+        let mut warm = LowState::default();
+        for m in &mut warm.motors {
+            m.tau_est = 2.0;
+            m.dq = 10.0;
+        }
+        s.on_command(0);
+        let trips: Vec<_> = (0..10).filter_map(|k| s.on_state(k * MS, &warm, &remote(0))).collect();
+        assert_eq!(trips, vec![Latch::PowerProtect], "240 W trips the default PowerProtect");
     }
 
     #[test]
