@@ -84,7 +84,6 @@ pub fn run(bus: &Bus, config: &BridgeConfig, bridge: &mut Bridge) -> Result<RunS
             }
             ClockMode::LockStep => {
                 let answered_at = bridge.robot_time_ns();
-                let started = Instant::now();
                 loop {
                     drain(&mut ports, bridge, &mut lp)?;
                     let now = Instant::now();
@@ -99,8 +98,9 @@ pub fn run(bus: &Bus, config: &BridgeConfig, bridge: &mut Bridge) -> Result<RunS
                         break (due, true);
                     }
                     if bridge.last_answered_ns().is_some_and(|t| t >= answered_at) {
+                        // No due time in lock-step: nothing goes into the wake-lateness window
+                        // (the wait for the answer is the stack's latency, which the judge reports).
                         paced = false;
-                        lp.jitter.record(now.duration_since(started).as_secs_f64() * 1e6);
                         break (1, false);
                     }
                     if shutdown_requested() {

@@ -9,11 +9,18 @@
 //! 3. **The stand reference** otherwise (no plan yet, plan expired, planner silent for
 //!    `planner-timeout-ms` of robot time, or an operator `Stand`), re-anchored at the robot's base
 //!    x, y and yaw each time it is entered.
+//!
+//! A bus error inside the loop is counted, logged at most once a second and survived: the tick
+//! degrades (no estimate: damping after the estimator timeout; operator channel unreadable:
+//! damping; no plan update: the last good plan) and the next tick retries. Only set-up errors end
+//! the process. `LoopStats.jitter_*` is the wake lateness (estimate published → tick started);
+//! the exit summary's `compute_*` is the tick's compute time (wake-up → LowCmd sent), and
+//! `deadline_misses` counts ticks whose compute time exceeds `deadline-us`.
 
 use std::time::{Duration, Instant};
 
 use clap::Parser;
-use msgs::process::{init, load_config, shutdown_requested, CommonArgs, JitterWindow, RateLimiter};
+use msgs::process::{init, load_config, shutdown_requested, BusFaults, CommonArgs, JitterWindow, RateLimiter};
 use msgs::{monotonic_ns, Bus, EstimatedState, LoopStats, LowCmd, MotorCmd, OperatorCommand, OperatorMode, Trajectory, WaitOutcome, HEALTH_STALE_INPUT};
 use serde::{Deserialize, Serialize};
 use tracing::{error, info, warn};
@@ -155,9 +162,14 @@ fn run(prefix: &str, cfg: &TrackerConfig, poll: bool, ground_truth: bool) -> Res
     let mut estop = false;
     let mut last_est_wall = Instant::now();
     let mut last_est: Option<EstimatedState> = None;
-    let mut jitter = JitterWindow::new(4096, pc.deadline_us);
-    // The whole run, for the exit summary (LoopStats windows are flushed every second).
-    let mut run_jitter = JitterWindow::new(1 << 17, pc.deadline_us);
+    // LoopStats: `jitter_*` = wake lateness (estimate published → tick starts), `deadline_misses`
+    // = ticks whose compute time (tick start → LowCmd sent) exceeds `deadline-us`.
+    let mut lateness = JitterWindow::new(4096, f64::INFINITY);
+    let mut compute = JitterWindow::new(4096, pc.deadline_us);
+    // The compute_run run, for the exit summary (LoopStats windows are flushed every second).
+    let mut run_compute = JitterWindow::new(1 << 17, pc.deadline_us);
+    let mut run_lateness = JitterWindow::new(1 << 17, f64::INFINITY);
+    let mut faults = BusFaults::new();
     let mut last_stats = Instant::now();
     let mut reject_log = RateLimiter::new(Duration::from_secs(1));
     let (mut ticks, mut plan_ticks, mut damping_ticks) = (0u64, 0u64, 0u64);
@@ -168,11 +180,26 @@ fn run(prefix: &str, cfg: &TrackerConfig, poll: bool, ground_truth: bool) -> Res
     info!(prefix, "tracker running");
 
     while !shutdown_requested() {
-        if !poll && est_sub.wait(Duration::from_millis(10))? == WaitOutcome::Interrupted {
-            continue;
+        // Bus errors inside the loop never end the process: each is counted and logged
+        // (rate-limited) and the tick degrades — no estimate: the silent-estimator path (damping
+        // after `estimator-timeout-ms`); no operator channel: damping (an e-stop could be
+        // missed); no new plan: the last good one; a failed publish: retried next tick.
+        let mut op_unreadable = false;
+        if !poll {
+            match faults.check("wait on EstimatedState", "polling in 1 ms", est_sub.wait(Duration::from_millis(10))) {
+                Some(WaitOutcome::Interrupted) => continue,
+                Some(_) => {}
+                None => std::thread::sleep(Duration::from_millis(1)),
+            }
         }
+        let tick_start = monotonic_ns();
         // Operator commands and the newest plan (switched between ticks, never inside one).
-        while let Some(op) = op_sub.receive()? {
+        loop {
+            let Some(next) = faults.check("receive OperatorCommand", "damping until it works", op_sub.receive()) else {
+                op_unreadable = true;
+                break;
+            };
+            let Some(op) = next else { break };
             match op.mode() {
                 Some(OperatorMode::EStop) => {
                     estop = true;
@@ -190,20 +217,21 @@ fn run(prefix: &str, cfg: &TrackerConfig, poll: bool, ground_truth: bool) -> Res
                 None => {}
             }
         }
-        if let Some(p) = plan_sub.latest_with(|e| {
+        let newest_plan = plan_sub.latest_with(|e| {
             if let Some(n) = reject_log.check() {
                 warn!(error = %e, suppressed = n, "rejected Trajectory; keeping the last good one");
             }
-        })? {
+        });
+        if let Some(Some(p)) = faults.check("receive Trajectory", "keeping the last good plan", newest_plan) {
             plan = Some(p);
         }
 
-        let Some(est) = est_sub.latest(|e| {
+        let newest_est = est_sub.latest(|e| {
             if let Some(n) = reject_log.check() {
                 warn!(error = %e, suppressed = n, "rejected EstimatedState");
             }
-        })?
-        else {
+        });
+        let Some(est) = faults.check("receive EstimatedState", "treated as no estimate", newest_est).flatten() else {
             if last_est_wall.elapsed() > est_timeout {
                 if !silent_logged {
                     warn!(silence_ms = last_est_wall.elapsed().as_secs_f64() * 1e3, "estimator silent: damping");
@@ -212,23 +240,27 @@ fn run(prefix: &str, cfg: &TrackerConfig, poll: bool, ground_truth: bool) -> Res
                 mode = Mode::Damping;
                 stand = None;
                 let kd = pc.damping_kd;
-                cmd_pub.publish_with(|c| {
+                let r = cmd_pub.publish_with(|c| {
                     c.motors = damping(last_est.as_ref(), kd);
                     c.estimated_state_seq = last_est.as_ref().map_or(0, |e| e.header.seq);
                     c.robot_time_ns = last_est.as_ref().map_or(0, |e| e.robot_time_ns);
-                })?;
+                });
+                let _ = faults.check("publish LowCmd", "retrying next tick", r);
             }
             continue;
         };
-        let woke = monotonic_ns();
         if silent_logged {
             info!("estimator back");
             silent_logged = false;
         }
         last_est_wall = Instant::now();
         let e: &EstimatedState = &est;
+        // Wake lateness: the estimate was published at its stamp; this tick started handling it now.
+        let late_us = tick_start.saturating_sub(e.header.stamp_ns) as f64 / 1e3;
+        lateness.record(late_us);
+        run_lateness.record(late_us);
 
-        let want_damping = estop || operator == OperatorMode::Damp || e.has_health(HEALTH_STALE_INPUT);
+        let want_damping = estop || op_unreadable || operator == OperatorMode::Damp || e.has_health(HEALTH_STALE_INPUT);
         let plan_live = plan.as_ref().is_some_and(|p| e.robot_time_ns < p.end_robot_ns().saturating_add((pc.planner_timeout_ms * 1e6) as u64));
         let mut out = None;
         let mut traj_id = 0;
@@ -275,43 +307,56 @@ fn run(prefix: &str, cfg: &TrackerConfig, poll: bool, ground_truth: bool) -> Res
             }
         };
         let (seq, t) = (e.header.seq, e.robot_time_ns);
-        cmd_pub.publish_with(|c| {
+        let r = cmd_pub.publish_with(|c| {
             c.motors = motors;
             c.estimated_state_seq = seq;
             c.robot_time_ns = t;
             c.trajectory_id = traj_id;
-        })?;
-        let tick_us = (monotonic_ns() - woke) as f64 / 1e3;
-        jitter.record(tick_us);
-        run_jitter.record(tick_us);
+        });
+        let _ = faults.check("publish LowCmd", "retrying next tick", r);
+        // Compute time: from the wake-up (before receiving and validating) to the command sent.
+        let compute_us = (monotonic_ns() - tick_start) as f64 / 1e3;
+        compute.record(compute_us);
+        run_compute.record(compute_us);
         ticks += 1;
         last_est = Some(*e);
 
         if last_stats.elapsed() > Duration::from_secs(1) {
             let s = est_sub.stats();
             let ps = plan_sub.stats();
-            stats_pub.publish_with(|l| {
+            let mut c = LoopStats::default();
+            compute.flush_into(&mut c);
+            let r = stats_pub.publish_with(|l| {
                 l.set_process_name("tracker");
-                jitter.flush_into(l);
+                lateness.flush_into(l);
+                l.iterations = c.iterations;
+                l.deadline_misses = c.deadline_misses;
                 l.dropped_inputs = s.lost - reported_lost;
                 l.invalid_inputs = s.invalid + ps.invalid - reported_invalid;
                 l.state_code = mode as u32;
-            })?;
+            });
+            let _ = faults.check("publish LoopStats", "window dropped", r);
             reported_lost = s.lost;
             reported_invalid = s.invalid + ps.invalid;
             last_stats = Instant::now();
         }
     }
-    let mut whole = LoopStats::default();
-    run_jitter.flush_into(&mut whole);
-    info!(ticks, plan_ticks, damping_ticks, "tracker stopping");
+    let mut compute_run = LoopStats::default();
+    run_compute.flush_into(&mut compute_run);
+    let mut late = LoopStats::default();
+    run_lateness.flush_into(&mut late);
+    info!(ticks, plan_ticks, damping_ticks, bus_errors = faults.total(), "tracker stopping");
     println!(
-        "HILQR_SUMMARY {{\"ticks\":{ticks},\"plan_ticks\":{plan_ticks},\"damping_ticks\":{damping_ticks},\"invalid_trajectories\":{},\"tick_p50_us\":{:.1},\"tick_p99_us\":{:.1},\"tick_max_us\":{:.1},\"deadline_misses\":{},\"following\":{{\"nominal\":{},\"forward_extension\":{},\"backward_extension\":{},\"last_matching\":{}}}}}",
+        "HILQR_SUMMARY {{\"ticks\":{ticks},\"plan_ticks\":{plan_ticks},\"damping_ticks\":{damping_ticks},\"invalid_trajectories\":{},\"compute_p50_us\":{:.1},\"compute_p99_us\":{:.1},\"compute_max_us\":{:.1},\"deadline_misses\":{},\"jitter_p50_us\":{:.1},\"jitter_p99_us\":{:.1},\"jitter_max_us\":{:.1},\"bus_errors\":{},\"following\":{{\"nominal\":{},\"forward_extension\":{},\"backward_extension\":{},\"last_matching\":{}}}}}",
         plan_sub.stats().invalid,
-        whole.jitter_p50_us,
-        whole.jitter_p99_us,
-        whole.jitter_max_us,
-        whole.deadline_misses,
+        compute_run.jitter_p50_us,
+        compute_run.jitter_p99_us,
+        compute_run.jitter_max_us,
+        compute_run.deadline_misses,
+        late.jitter_p50_us,
+        late.jitter_p99_us,
+        late.jitter_max_us,
+        faults.total(),
         following[0],
         following[1],
         following[2],

@@ -21,13 +21,18 @@ pub struct LoopStats {
     pub iterations: u64,
     /// Nominal period, µs (0 for event-driven loops).
     pub period_us: f64,
-    /// Median of |actual period − nominal| (or of the wake-to-done time for event-driven loops), µs.
+    /// Median wake lateness, µs: how much later than it should have the loop woke up — after its
+    /// timer's deadline (hal, real-time sim_bridge), or after its input was published (the input's
+    /// header stamp: estimator, tracker). Never a compute time. 0 when no iteration of the window
+    /// had a due time (a lock-step sim_bridge waiting for answers).
     pub jitter_p50_us: f64,
     /// 99th percentile of the same, µs.
     pub jitter_p99_us: f64,
     /// Largest in the window, µs.
     pub jitter_max_us: f64,
-    /// Iterations that overran their deadline in this window.
+    /// Iterations that overran their deadline in this window: woke more than a period late
+    /// (timer loops), or took longer than the process's compute deadline from wake-up to output
+    /// (estimator 500 µs, tracker `deadline-us`).
     pub deadline_misses: u64,
     /// Samples lost on inputs (sequence gaps) in this window.
     pub dropped_inputs: u64,
