@@ -44,7 +44,13 @@ pub fn base_placement<T: Scalar>(q: &DVector<T>) -> Result<SE3<T>, DynamicsError
             got: q.len(),
         });
     }
-    let quat = base_quaternion(q);
+    placement_of(q.as_slice())
+}
+
+/// `world_M_base` from the first 7 entries of a slice (len ≥ 7, checked by the callers).
+#[inline]
+pub(crate) fn placement_of<T: Scalar>(q: &[T]) -> Result<SE3<T>, DynamicsError> {
+    let quat = Vector4::new(q[3], q[4], q[5], q[6]);
     if quat.norm_squared() < cst::<T>(1e-12) {
         return Err(DynamicsError::ZeroQuaternion);
     }
@@ -120,7 +126,13 @@ pub fn integrate<T: Scalar>(
     check_q(model, q)?;
     check_v(model, "v", v)?;
     check_len("out", model.nq, out.len())?;
-    let quat = base_quaternion(q);
+    integrate_slices(q.as_slice(), v.as_slice(), out.as_mut_slice())
+}
+
+/// `q ⊕ v` on plain slices (q and out of one length nq ≥ 7, v of nq − 1; the caller checks):
+/// the one implementation behind [`integrate`] and the fixed-size [`crate::chart`].
+pub(crate) fn integrate_slices<T: Scalar>(q: &[T], v: &[T], out: &mut [T]) -> Result<(), DynamicsError> {
+    let quat = Vector4::new(q[3], q[4], q[5], q[6]);
     let n = quat.norm();
     if n < cst::<T>(1e-6) {
         return Err(DynamicsError::ZeroQuaternion);
@@ -144,7 +156,7 @@ pub fn integrate<T: Scalar>(
     for i in 0..4 {
         out[3 + i] = q1[i];
     }
-    for i in 7..model.nq {
+    for i in 7..q.len() {
         out[i] = q[i] + v[i - 1];
     }
     Ok(())
@@ -160,14 +172,19 @@ pub fn difference<T: Scalar>(
     check_q(model, q0)?;
     check_q(model, q1)?;
     check_len("out", model.nv, out.len())?;
-    let m0 = base_placement(q0)?;
-    let m1 = base_placement(q1)?;
+    difference_slices(q0.as_slice(), q1.as_slice(), out.as_mut_slice())
+}
+
+/// `q1 ⊖ q0` on plain slices (q0, q1 of one length nq ≥ 7, out of nq − 1; the caller checks).
+pub(crate) fn difference_slices<T: Scalar>(q0: &[T], q1: &[T], out: &mut [T]) -> Result<(), DynamicsError> {
+    let m0 = placement_of(q0)?;
+    let m1 = placement_of(q1)?;
     let xi = log6(&(m0.inverse() * m1));
     for i in 0..3 {
         out[i] = xi.linear[i];
         out[3 + i] = xi.angular[i];
     }
-    for i in 6..model.nv {
+    for i in 6..out.len() {
         out[i] = q1[i + 1] - q0[i + 1];
     }
     Ok(())

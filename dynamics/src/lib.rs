@@ -93,6 +93,7 @@
 #![warn(missing_docs)]
 
 pub mod algorithm;
+pub mod chart;
 pub mod configuration;
 pub mod data;
 pub mod derivative_data;
@@ -122,6 +123,7 @@ pub use algorithm::kinematics::{forward_kinematics, forward_kinematics_accelerat
 pub use algorithm::rnea::{gravity_torques, nonlinear_effects, rnea, rnea_with_forces};
 pub use algorithm::stand::{stand_configuration, stand_torques};
 pub use algorithm::terms::all_terms;
+pub use chart::{difference_state, integrate_state, integrate_state_jacobians, SdkChart};
 pub use configuration::{difference, integrate, neutral};
 pub use data::Data;
 pub use error::{DynamicsError, ModelError};

@@ -1,6 +1,7 @@
 //! Objectives: running cost J(x_k, u_k), terminal cost J_N(x_N) and optional transition costs
 //! J_Nj(x(t̄_j⁻)) (eq. 25), with their first and second derivatives in tangent coordinates.
 
+use crate::rollout::RolloutBuffer;
 use crate::system::{Input, State, Tangent, TangentMatrix};
 use nalgebra::SMatrix;
 
@@ -72,6 +73,13 @@ pub trait Cost<M, const NX: usize, const NDX: usize, const NU: usize> {
     fn terminal_expansion_in_mode(&self, x: &State<NX>, _mode: M, _transitions: usize, out: &mut StateExpansion<NDX>) {
         self.terminal_expansion(x, out)
     }
+    /// Called with the rollout that has just become the solver's iterate — at the start of
+    /// every solve and after every accepted step — before its cost is recomputed and it is
+    /// linearised. A cost whose weights depend on the iterate (the input penalty scaled by the
+    /// iterate's own contact forces, eq. 38-39) updates them here; the iterate and every
+    /// candidate of the next line search are then scored with the same weights, so the
+    /// acceptance test stays meaningful. Default: nothing.
+    fn observe_iterate(&mut self, _iterate: &RolloutBuffer<M, NX, NU>) {}
     /// Whether any transition cost is present (lets the solver skip that work).
     fn has_transition_cost(&self) -> bool {
         false

@@ -27,14 +27,17 @@ pub struct TransitionJacobian<const NDX: usize, const NU: usize> {
     /// δx⁺ ← δu (Ξ_u; zero for D_xR apart from D_uR).
     pub u: InputMatrix<NDX, NU>,
     /// The guard's time derivative ġ = D_tg + D_xg·F_I (+ nothing for u held); negative for a
-    /// transversal crossing.
+    /// transversal crossing; NaN when a system's override supplied Ξ.
     pub guard_rate: f64,
 }
 
-/// The generic saltation matrix Ξ and its input term Ξ_u at the event (t, x⁻, u), eq. 1.
+/// The saltation matrix Ξ and its input term Ξ_u at the event (t, x⁻, u), eq. 1.
 ///
-/// An analytic [`HybridSystem::saltation_override`] replaces Ξ when the system provides one;
-/// Ξ_u is always computed from the pieces.
+/// An analytic [`HybridSystem::saltation_override`] is consulted **first**: when it answers,
+/// its Ξ is used and none of the generic pieces (reset, both flows, guard and reset Jacobians)
+/// is computed — an event that changes several contacts at once has no single guard, and on a
+/// rigid-body model those pieces cost more than the analytic Ξ. Ξ_u is then zero (the paper's
+/// backward pass, eq. 28, has no input term) and `guard_rate` is NaN.
 #[allow(clippy::too_many_arguments)]
 pub fn saltation<S, const NX: usize, const NDX: usize, const NU: usize>(
     sys: &S,
@@ -48,6 +51,9 @@ pub fn saltation<S, const NX: usize, const NDX: usize, const NU: usize>(
 where
     S: HybridSystem<NX, NDX, NU>,
 {
+    if let Some(xi) = sys.saltation_override(data, from, to, t, x_minus, u) {
+        return TransitionJacobian { x: xi, u: InputMatrix::zeros(), guard_rate: f64::NAN };
+    }
     let x_plus = sys.reset(data, from, to, t, x_minus, u);
     let f_i = sys.flow(data, from, t, x_minus, u);
     let f_j = sys.flow(data, to, t, &x_plus, u);
@@ -56,10 +62,7 @@ where
     let guard_rate = dg.dt + dg.dx.dot(&f_i);
     // (F_J − D_xR·F_I − D_tR): the jump of the vector field seen through the reset.
     let jump = f_j - dr.dx * f_i - dr.dt;
-    let x = match sys.saltation_override(data, from, to, t, x_minus, u) {
-        Some(xi) => xi,
-        None => dr.dx + jump * dg.dx.transpose() / guard_rate,
-    };
+    let x = dr.dx + jump * dg.dx.transpose() / guard_rate;
     let u_term = dr.du + jump * dg.du.transpose() / guard_rate;
     TransitionJacobian { x, u: u_term, guard_rate }
 }

@@ -159,7 +159,10 @@ pub trait HybridSystem<const NX: usize, const NDX: usize, const NU: usize> {
     ) -> ResetJacobian<NDX, NU>;
 
     /// An analytic saltation matrix for (from, to) at (t, x⁻, u), if the system has one.
-    /// `None` (the default) means: compute it generically from eq. 1.
+    /// `None` (the default) means: compute it generically from eq. 1. Consulted before any of
+    /// the generic pieces is computed, so it is also the place for transitions that have no
+    /// single guard (several contacts changing at once) and for the system's own fallbacks
+    /// where eq. 1 is undefined (a grazing event). With an override the input term Ξ_u is zero.
     fn saltation_override(
         &self,
         _data: &mut Self::Data,

@@ -19,6 +19,7 @@ pub mod limits;
 pub mod motors;
 pub mod physics;
 pub mod pose;
+pub mod split;
 pub mod stats;
 pub mod wire;
 

@@ -14,8 +14,8 @@
 //! torque whenever the joint error is large.
 
 use msgs::MotorCmd;
-use robot::wire::{KD_WIRE_MAX, KP_WIRE_MAX, MODE_SERVO, TAU_WIRE_MAX};
-use robot::{NDX, NUM_MOTORS, NV, TORQUE_LIMIT};
+use robot::wire::MODE_SERVO;
+use robot::{NDX, NUM_MOTORS, NV};
 
 /// Column of joint `i`'s position in the gain chart.
 pub const fn q_col(i: usize) -> usize {
@@ -31,12 +31,12 @@ pub const fn v_col(i: usize) -> usize {
 /// (δqᵢ, δdqᵢ), using the diagonal of `k` (row-major 12 × 36).
 pub fn split(u: &[f64; NUM_MOTORS], k: &[f64], dx: &[f64; NDX], q_ref: &[f64; NUM_MOTORS], dq_ref: &[f64; NUM_MOTORS]) -> [MotorCmd; NUM_MOTORS] {
     std::array::from_fn(|i| {
-        let kp = (-k[i * NDX + q_col(i)]).clamp(0.0, KP_WIRE_MAX);
-        let kd = (-k[i * NDX + v_col(i)]).clamp(0.0, KD_WIRE_MAX);
-        let tau = u[i].clamp(-TORQUE_LIMIT, TORQUE_LIMIT) + kp * dx[q_col(i)] + kd * dx[v_col(i)];
-        MotorCmd { q: q_ref[i], dq: dq_ref[i], tau: tau.clamp(-TAU_WIRE_MAX, TAU_WIRE_MAX), kp, kd, motor_mode: MODE_SERVO, _pad: [0; 7] }
+        let j = split_joint(u[i], k[i * NDX + q_col(i)], k[i * NDX + v_col(i)], dx[q_col(i)], dx[v_col(i)]);
+        MotorCmd { q: q_ref[i], dq: dq_ref[i], tau: j.tau, kp: j.kp, kd: j.kd, motor_mode: MODE_SERVO, _pad: [0; 7] }
     })
 }
+
+pub use robot::split::{split_joint, JointSplit};
 
 /// The torque a board applies for `cmd` at joint state (q, dq) before its torque limit.
 pub fn board_torque(cmd: &MotorCmd, q: f64, dq: f64) -> f64 {
@@ -46,6 +46,7 @@ pub fn board_torque(cmd: &MotorCmd, q: f64, dq: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use robot::TORQUE_LIMIT;
 
     #[test]
     fn split_law_equals_the_full_law_at_the_linearisation_point() {

@@ -154,6 +154,7 @@ where
             horizon,
             hybrid_update: settings.hybrid_update,
             max_extension: settings.max_extension,
+            input_weights: Vec::new(),
         };
         // IV-B: the target's gain schedule, once.
         let gain_settings = SolverSettings { line_search: LineSearchSettings::default(), time_budget: None, max_segments: settings.solver.max_segments.max(target.transition_count() + 2), ..settings.solver };

@@ -73,6 +73,10 @@ where
     pub hybrid_update: bool,
     /// Longest time (s) past (before) a target transition for which its extension is used.
     pub max_extension: f64,
+    /// Per horizon knot k, an input weight that replaces R_i (empty: R_i from `weights`). Set
+    /// by a cost that scales R with the iterate's contact forces (eq. 38-39) in its
+    /// `observe_iterate`; the last entry repeats.
+    pub input_weights: Vec<SMatrix<f64, NU, NU>>,
 }
 
 impl<S, const NX: usize, const NDX: usize, const NU: usize> TrackingCost<S, NX, NDX, NU>
@@ -85,16 +89,23 @@ where
             None => (self.reference.state(i), self.reference.input(i), i),
         }
     }
+    /// R for target knot w at horizon knot i − offset.
+    fn r_at(&self, i: usize, w: usize) -> &SMatrix<f64, NU, NU> {
+        match self.input_weights.len() {
+            0 => self.weights.r_at(w),
+            n => &self.input_weights[(i.saturating_sub(self.offset)).min(n - 1)],
+        }
+    }
     fn running_at(&self, i: usize, x: &State<NX>, u: &Input<NU>, mode: Option<S::Mode>) -> f64 {
         let (xr, ur, w) = self.target(i, mode);
         let d = self.system.difference(&xr, x);
         let du = u - ur;
-        (d.transpose() * self.weights.q_at(w) * d)[0] + (du.transpose() * self.weights.r_at(w) * du)[0]
+        (d.transpose() * self.weights.q_at(w) * d)[0] + (du.transpose() * self.r_at(i, w) * du)[0]
     }
     fn running_expansion_at(&self, i: usize, x: &State<NX>, u: &Input<NU>, mode: Option<S::Mode>, out: &mut RunningExpansion<NDX, NU>) {
         let (xr, ur, w) = self.target(i, mode);
         let q = self.weights.q_at(w);
-        let r = self.weights.r_at(w);
+        let r = self.r_at(i, w);
         let q2 = q + q.transpose();
         let r2 = r + r.transpose();
         out.lx = q2 * self.system.difference(&xr, x);

@@ -44,12 +44,14 @@ where
             for j in 0..m {
                 let t = if j == 0 { tk } else { tk + j as f64 * h };
                 let q = PolicyQuery { knot: k, substep: j, substeps: m, t, x, mode, transitions: count };
-                let u = policy.input(scratch, &q);
+                let p = policy.evaluate(scratch, &q);
+                let u = p.u;
                 if !u.iter().all(|v| v.is_finite()) {
                     return Err(RolloutError::NonFiniteInput { knot: k });
                 }
                 if j == 0 {
                     out.traj.us[k] = u;
+                    out.gain_knots[k] = p.gain_knot;
                 }
                 let before = out.traj.events[k].len();
                 let len = if m == 1 { spec.dt } else { h };

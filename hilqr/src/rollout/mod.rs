@@ -60,7 +60,7 @@ pub mod event_driven;
 pub mod policy;
 
 pub use event_driven::EventDrivenRollout;
-pub use policy::{Candidate, LinearPolicy, PolicyBatch, PolicyQuery, PolicyScratch};
+pub use policy::{Candidate, LinearPolicy, PolicyBatch, PolicyOutput, PolicyQuery, PolicyScratch};
 
 use crate::integrator::{Event, IntegrateError};
 use crate::system::{HybridSystem, State};
@@ -107,6 +107,10 @@ pub struct RolloutBuffer<M, const NX: usize, const NU: usize> {
     pub forces_per_knot: usize,
     /// Mean contact forces over the substeps of each step, `forces_per_knot` per step.
     pub contact_forces: Vec<f64>,
+    /// For each knot k, the knot of the followed trajectory whose input and gains the policy
+    /// applied at its first substep (k itself unless an extension was followed, III-D). A
+    /// planner publishes those gains with the knot: they are what the rollout really used.
+    pub gain_knots: Vec<usize>,
 }
 
 impl<M: Copy, const NX: usize, const NU: usize> RolloutBuffer<M, NX, NU> {
@@ -118,6 +122,7 @@ impl<M: Copy, const NX: usize, const NU: usize> RolloutBuffer<M, NX, NU> {
             event_substeps: (0..n).map(|_| Vec::with_capacity(shape.max_events_per_step)).collect(),
             forces_per_knot: shape.forces_per_knot,
             contact_forces: vec![0.0; n * shape.forces_per_knot],
+            gain_knots: (0..n).collect(),
         }
     }
     /// Number of knot intervals N.
@@ -218,10 +223,11 @@ where
     /// Rolls out `policy` from `spec` into `out` (whose length sets the number of knots).
     ///
     /// Call [`LinearPolicy::begin`] once first, then, at every substep j of knot k,
-    /// `policy.input(scratch, &PolicyQuery { knot: k, substep: j, .. })` with the current
-    /// state, mode and number of events so far, hold that input over the substep, and record
-    /// knots with [`RolloutBuffer::begin_knot`] / [`RolloutBuffer::finish`], the input of
-    /// substep 0 in `out.traj.us[k]`, and events with [`RolloutBuffer::push_event`]. Must not
+    /// `policy.input(scratch, &PolicyQuery { knot: k, substep: j, .. })` (or
+    /// [`LinearPolicy::evaluate`]) with the current state, mode and number of events so far,
+    /// hold that input over the substep, and record knots with [`RolloutBuffer::begin_knot`] /
+    /// [`RolloutBuffer::finish`], the input of substep 0 in `out.traj.us[k]` and its gain knot
+    /// in `out.gain_knots[k]`, and events with [`RolloutBuffer::push_event`]. Must not
     /// allocate (the buffers are sized) and must be deterministic.
     fn rollout<S>(
         &self,

@@ -93,6 +93,14 @@ where
     /// the base's own step when that step has no event and no extension is in use; otherwise
     /// the knot's (or the extension's) state is held.
     pub fn input(&self, scratch: &mut PolicyScratch<S::Mode, S::Data, NX>, q: &PolicyQuery<S::Mode, NX>) -> Input<NU> {
+        self.evaluate(scratch, q).u
+    }
+
+    /// [`LinearPolicy::input`] with what it was made of: the reference state x̂ the feedback
+    /// acted on and the knot whose input and gains were used. An engine that splits the law
+    /// the way the plant does (a motor board's diagonal PD around x̂ plus a feedforward) needs
+    /// both; the gain itself is `self.gains.K[gain_knot]`.
+    pub fn evaluate(&self, scratch: &mut PolicyScratch<S::Mode, S::Data, NX>, q: &PolicyQuery<S::Mode, NX>) -> PolicyOutput<NX, NU> {
         let n = self.traj.horizon();
         let k = q.knot.min(n - 1);
         let rule = if scratch.extensions_ok { self.rule } else { ExtensionRule::None };
@@ -104,8 +112,20 @@ where
             let d = self.system.difference(&x_ref, &self.traj.xs[k + 1]);
             x_ref = self.system.integrate(&x_ref, &(d * s));
         }
-        self.traj.us[g] + self.gains.k[g] * self.alpha + self.gains.K[g] * self.system.difference(&x_ref, &q.x)
+        let u = self.traj.us[g] + self.gains.k[g] * self.alpha + self.gains.K[g] * self.system.difference(&x_ref, &q.x);
+        PolicyOutput { u, x_ref, gain_knot: g }
     }
+}
+
+/// One evaluation of a [`LinearPolicy`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PolicyOutput<const NX: usize, const NU: usize> {
+    /// û = u_g + α·u_ff,g + K_g (x̂ ⊖ x).
+    pub u: Input<NU>,
+    /// The reference state x̂ (the base's knot, its interpolation, or an extension state).
+    pub x_ref: State<NX>,
+    /// The knot g whose input and gains were applied.
+    pub gain_knot: usize,
 }
 
 /// All candidates of one line search: the current iterate (with the gains of the last

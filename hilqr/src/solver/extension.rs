@@ -109,13 +109,20 @@ impl<M: Copy + PartialEq, const NX: usize> Extensions<M, NX> {
                     ReferenceSource::Terminal
                 }
             }
-            ExtensionRule::ByMode => {
+            ExtensionRule::ByMode | ExtensionRule::ByModeWithin { .. } => {
                 if mode == r.modes[k] {
                     return ReferenceSource::Knot;
                 }
+                let window = match rule {
+                    ExtensionRule::ByModeWithin { window_ms } => window_ms as f64 * 1e-3,
+                    _ => f64::INFINITY,
+                };
                 let tk = r.time(k);
-                let prev = (0..ref_count.min(last + 1)).rev().find(|&j| self.segments[j].mode == mode);
-                let next = (ref_count + 1..=last).find(|&j| self.segments[j].mode == mode);
+                let prev = (0..ref_count.min(last + 1)).rev().find(|&j| self.segments[j].mode == mode).filter(|&j| tk - self.segments[j].t_end <= window);
+                let next = (ref_count + 1..=last).find(|&j| self.segments[j].mode == mode).filter(|&j| self.segments[j].t_start - tk <= window);
+                if window.is_finite() && prev.is_none() && next.is_none() {
+                    return ReferenceSource::Knot;
+                }
                 match (prev, next) {
                     (Some(p), Some(q)) => {
                         if tk - self.segments[p].t_end <= self.segments[q].t_start - tk {
@@ -236,5 +243,46 @@ impl<M: Copy + PartialEq, const NX: usize> Extensions<M, NX> {
                 cache[s - k]
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::systems::{BallMode, BouncingBall};
+    use crate::HybridSystem;
+    use nalgebra::Vector2;
+
+    /// A 100-knot ball reference with one impact in step 60 (t = 0.605 s).
+    fn one_bounce() -> (BouncingBall, Trajectory<BallMode, 2, 1>) {
+        let ball = BouncingBall::default();
+        let mut r = Trajectory::<BallMode, 2, 1>::new(100, 0.0, 0.01, BallMode::Falling, 4);
+        for k in 0..=100 {
+            r.modes[k] = if k <= 60 { BallMode::Falling } else { BallMode::Rising };
+            r.xs[k] = Vector2::new(1.0, 0.0);
+        }
+        let x = Vector2::new(0.0, -1.0);
+        let data = &mut ball.create_data();
+        let x_plus = ball.reset(data, BallMode::Falling, BallMode::Rising, 0.605, &x, &nalgebra::Vector1::zeros());
+        r.events[60].push(crate::integrator::Event { t: 0.605, tau: 0.005, x_minus: x, x_plus, from: BallMode::Falling, to: BallMode::Rising, at_start: false });
+        r.recount_transitions();
+        (ball, r)
+    }
+
+    #[test]
+    fn by_mode_within_a_window_extends_only_near_the_reference_transition() {
+        let (_, r) = one_bounce();
+        let mut ext = Extensions::new(4, 100);
+        assert!(ext.rebuild(&r));
+        // A candidate already rising at knot 57 (45 ms early) leads: backward extension of the
+        // rising segment, with or without a 50 ms window.
+        assert_eq!(ext.source(ExtensionRule::ByMode, &r, 57, BallMode::Rising, 1), ReferenceSource::Backward(1));
+        assert_eq!(ext.source(ExtensionRule::ByModeWithin { window_ms: 50 }, &r, 57, BallMode::Rising, 1), ReferenceSource::Backward(1));
+        // Rising at knot 20 (0.4 s early): ByMode still extends, the window refuses.
+        assert_eq!(ext.source(ExtensionRule::ByMode, &r, 20, BallMode::Rising, 1), ReferenceSource::Backward(1));
+        assert_eq!(ext.source(ExtensionRule::ByModeWithin { window_ms: 50 }, &r, 20, BallMode::Rising, 1), ReferenceSource::Knot);
+        // Still falling 30 ms after the reference's impact lags: forward extension; 300 ms after: the knot.
+        assert_eq!(ext.source(ExtensionRule::ByModeWithin { window_ms: 50 }, &r, 63, BallMode::Falling, 0), ReferenceSource::Forward(0));
+        assert_eq!(ext.source(ExtensionRule::ByModeWithin { window_ms: 50 }, &r, 90, BallMode::Falling, 0), ReferenceSource::Knot);
     }
 }

@@ -343,7 +343,14 @@ where
         None
     }
 
+    /// Lets the cost see the new iterate, then rescores it under the cost's current weights.
+    fn adopt_iterate(&mut self) {
+        self.cost.observe_iterate(&self.reference);
+        trajectory_cost(&self.cost, &mut self.reference.traj);
+    }
+
     fn iterate(&mut self, start: Instant) -> SolveReport<S::Mode> {
+        self.adopt_iterate();
         let st = self.settings;
         let reg = st.regularization;
         let mut mu = reg.mu_init;
@@ -400,6 +407,7 @@ where
             match outcome {
                 LineSearchOutcome::Accepted { slot, candidate } => {
                     std::mem::swap(&mut self.reference, &mut self.slots[slot].buffer);
+                    self.adopt_iterate();
                     self.linearize_reference();
                     // Decrease μ (Tassa et al.).
                     mu_step = (mu_step / reg.factor).min(1.0 / reg.factor);

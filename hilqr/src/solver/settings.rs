@@ -27,6 +27,16 @@ pub enum ExtensionRule {
     /// is nearest in time — an earlier one forward-extended (lagging), a later one
     /// backward-extended (leading).
     ByMode,
+    /// [`ExtensionRule::ByMode`], but only for a segment whose end (forward) or start
+    /// (backward) lies within `window_ms` of the knot; farther mismatches follow the knot
+    /// itself. For time-stepping rollouts whose per-foot events and chatter make transition
+    /// counts meaningless (so [`ExtensionRule::BySegment`] breaks), and whose mode can differ
+    /// from the base's for long stretches after a perturbation, where holding an extension for
+    /// seconds would be worse than no extension.
+    ByModeWithin {
+        /// The window, ms.
+        window_ms: u32,
+    },
 }
 
 /// How the step sizes of one iteration are tried.

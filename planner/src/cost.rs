@@ -1,0 +1,247 @@
+//! The A1's objective: hilqr's tracking cost (eq. 34-35, base orientation error as the SE(3)
+//! group difference) with two A1 terms.
+//!
+//! - **GRF-weighted input penalty** (eq. 38-39), the paper's answer to mode mismatch in a
+//!   time-stepping simulator: per leg j, w_j = λ_j / Σ_z λ_z from the **iterate's own** normal
+//!   forces (the rollout engine's per-knot mean forces), R_j = R_max − w_j (R_max − R_min) on
+//!   the leg's three joints; a knot with no foot on the ground (Σλ = 0) gets R_max everywhere.
+//!   Updated in [`Cost::observe_iterate`], so the iterate and every candidate of a line search
+//!   are scored with the same weights.
+//! - **Soft torque barrier**: w·Σ_j max(0, |u_j| − f·τ_max)², since the rollouts clamp the net
+//!   torque at τ_max (the tracker's and the boards' limit) and the backward pass, which has no
+//!   input constraints, should not plan on torque it will not get.
+
+use crate::system::A1;
+use hilqr::cost::{Cost, RunningExpansion, StateExpansion};
+use hilqr::mpc::{HybridReference, TrackingCost, TrackingWeights};
+use hilqr::rollout::RolloutBuffer;
+use dynamics::chart::State;
+use dynamics::StanceSet;
+use nalgebra::SMatrix;
+use robot::{NDX, NUM_LEGS, NUM_MOTORS, NX};
+use std::sync::Arc;
+
+type Torques = nalgebra::SVector<f64, NUM_MOTORS>;
+
+/// Weights of the A1 objective, in the tangent layout [base position (base frame), base
+/// rotation, joints, base linear velocity (base frame), base angular velocity, joint rates].
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, rename_all = "kebab-case")]
+pub struct A1Weights {
+    /// Base position x, y (1/m²). Default 100.
+    pub position_xy: f64,
+    /// Base height (1/m²). Default 200.
+    pub height: f64,
+    /// Base orientation (1/rad²). Default 100.
+    pub orientation: f64,
+    /// Joint angles (1/rad²). Default 5.
+    pub joints: f64,
+    /// Base linear velocity (s²/m²). Default 5.
+    pub linear_velocity: f64,
+    /// Base angular velocity (s²/rad²). Default 1.
+    pub angular_velocity: f64,
+    /// Joint rates (s²/rad²). Default 0.05.
+    pub joint_rates: f64,
+    /// Terminal weight as a multiple of the running Q. Default 10.
+    pub terminal_factor: f64,
+    /// R_min of eq. 39 (1/(N·m)²): the input penalty of a leg carrying all the weight. Default 1e-3.
+    pub r_min: f64,
+    /// R_max of eq. 39: the penalty of a leg carrying none. Default 1e-2.
+    pub r_max: f64,
+    /// Scale R with the iterate's contact forces (eq. 38-39); otherwise R = R_max everywhere.
+    /// Default true.
+    pub grf_weighted_r: bool,
+    /// Torque barrier weight w (1/(N·m)²). Default 1.
+    pub barrier_weight: f64,
+    /// Torque barrier onset as a fraction f of the joint limit. Default 0.8.
+    pub barrier_onset: f64,
+}
+
+impl Default for A1Weights {
+    fn default() -> Self {
+        Self {
+            position_xy: 100.0,
+            height: 200.0,
+            orientation: 100.0,
+            joints: 5.0,
+            linear_velocity: 5.0,
+            angular_velocity: 1.0,
+            joint_rates: 0.05,
+            terminal_factor: 10.0,
+            r_min: 1e-3,
+            r_max: 1e-2,
+            grf_weighted_r: true,
+            barrier_weight: 1.0,
+            barrier_onset: 0.8,
+        }
+    }
+}
+
+impl A1Weights {
+    /// The diagonal Q.
+    pub fn q(&self) -> SMatrix<f64, NDX, NDX> {
+        let mut d = [0.0; NDX];
+        d[0] = self.position_xy;
+        d[1] = self.position_xy;
+        d[2] = self.height;
+        d[3..6].fill(self.orientation);
+        d[6..18].fill(self.joints);
+        d[18..21].fill(self.linear_velocity);
+        d[21..24].fill(self.angular_velocity);
+        d[24..36].fill(self.joint_rates);
+        SMatrix::from_diagonal(&nalgebra::SVector::from(d))
+    }
+
+    /// Tracking weights with R = R_max (the GRF scaling, when on, replaces it per knot).
+    pub fn tracking(&self) -> TrackingWeights<NDX, NUM_MOTORS> {
+        let q = self.q();
+        TrackingWeights::constant(q, SMatrix::identity() * self.r_max, q * self.terminal_factor)
+    }
+}
+
+/// The A1 objective over one horizon (see the module docs).
+pub struct A1Cost {
+    /// The tracking part (target, Q, the per-knot R set from the forces).
+    pub tracking: TrackingCost<A1, NX, NDX, NUM_MOTORS>,
+    /// Weights.
+    pub weights: A1Weights,
+    /// Leg (SDK) of each model joint.
+    leg_of_joint: [usize; NUM_MOTORS],
+}
+
+impl A1Cost {
+    /// The objective tracking `reference` over `horizon` knots from target knot 0.
+    pub fn new(a1: &A1, reference: Arc<HybridReference<StanceSet, NX, NUM_MOTORS>>, horizon: usize, weights: A1Weights, hybrid_update: bool) -> Self {
+        let tracking = TrackingCost {
+            system: a1.clone(),
+            reference,
+            weights: weights.tracking(),
+            offset: 0,
+            horizon,
+            hybrid_update,
+            max_extension: 0.1,
+            input_weights: vec![SMatrix::identity() * weights.r_max; horizon],
+        };
+        let leg_of_joint = std::array::from_fn(|jm| (0..NUM_MOTORS).find(|&m| a1.chart().v_index(m) == 6 + jm).map_or(0, |m| m / 3));
+        Self { tracking, weights, leg_of_joint }
+    }
+
+    /// R of one knot from its mean contact forces (12 entries, world, SDK legs), eq. 38-39.
+    pub fn grf_input_weight(&self, forces: &[f64]) -> SMatrix<f64, NUM_MOTORS, NUM_MOTORS> {
+        let w = &self.weights;
+        let lambda: [f64; NUM_LEGS] = std::array::from_fn(|leg| forces.get(3 * leg + 2).copied().unwrap_or(0.0).max(0.0));
+        let total: f64 = lambda.iter().sum();
+        let mut r = SMatrix::<f64, NUM_MOTORS, NUM_MOTORS>::zeros();
+        for jm in 0..NUM_MOTORS {
+            let share = if total > 1e-9 { lambda[self.leg_of_joint[jm]] / total } else { 0.0 };
+            r[(jm, jm)] = w.r_max - share * (w.r_max - w.r_min);
+        }
+        r
+    }
+
+    fn barrier(&self, u: &Torques) -> f64 {
+        let onset = self.weights.barrier_onset * robot::TORQUE_LIMIT;
+        u.iter().map(|&t| (t.abs() - onset).max(0.0).powi(2)).sum::<f64>() * self.weights.barrier_weight
+    }
+
+    fn add_barrier_expansion(&self, u: &Torques, out: &mut RunningExpansion<NDX, NUM_MOTORS>) {
+        let onset = self.weights.barrier_onset * robot::TORQUE_LIMIT;
+        let w = self.weights.barrier_weight;
+        for j in 0..NUM_MOTORS {
+            let excess = u[j].abs() - onset;
+            if excess > 0.0 {
+                out.lu[j] += 2.0 * w * excess * u[j].signum();
+                out.luu[(j, j)] += 2.0 * w;
+            }
+        }
+    }
+}
+
+impl Cost<StanceSet, NX, NDX, NUM_MOTORS> for A1Cost {
+    fn running(&self, k: usize, x: &State, u: &Torques) -> f64 {
+        self.tracking.running(k, x, u) + self.barrier(u)
+    }
+    fn running_expansion(&self, k: usize, x: &State, u: &Torques, out: &mut RunningExpansion<NDX, NUM_MOTORS>) {
+        self.tracking.running_expansion(k, x, u, out);
+        self.add_barrier_expansion(u, out);
+    }
+    fn terminal(&self, x: &State) -> f64 {
+        self.tracking.terminal(x)
+    }
+    fn terminal_expansion(&self, x: &State, out: &mut StateExpansion<NDX>) {
+        self.tracking.terminal_expansion(x, out)
+    }
+    fn running_in_mode(&self, k: usize, x: &State, u: &Torques, mode: StanceSet, transitions: usize) -> f64 {
+        self.tracking.running_in_mode(k, x, u, mode, transitions) + self.barrier(u)
+    }
+    fn running_expansion_in_mode(&self, k: usize, x: &State, u: &Torques, mode: StanceSet, transitions: usize, out: &mut RunningExpansion<NDX, NUM_MOTORS>) {
+        self.tracking.running_expansion_in_mode(k, x, u, mode, transitions, out);
+        self.add_barrier_expansion(u, out);
+    }
+    fn terminal_in_mode(&self, x: &State, mode: StanceSet, transitions: usize) -> f64 {
+        self.tracking.terminal_in_mode(x, mode, transitions)
+    }
+    fn terminal_expansion_in_mode(&self, x: &State, mode: StanceSet, transitions: usize, out: &mut StateExpansion<NDX>) {
+        self.tracking.terminal_expansion_in_mode(x, mode, transitions, out)
+    }
+    fn observe_iterate(&mut self, iterate: &RolloutBuffer<StanceSet, NX, NUM_MOTORS>) {
+        if !self.weights.grf_weighted_r || iterate.forces_per_knot < 3 * NUM_LEGS {
+            return;
+        }
+        let n = iterate.horizon().min(self.tracking.input_weights.len());
+        for k in 0..n {
+            let r = self.grf_input_weight(iterate.contact_force(k));
+            self.tracking.input_weights[k] = r;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::target::Stand;
+
+    #[test]
+    fn grf_weights_follow_eq_39_per_leg_and_fall_back_to_r_max_in_flight() {
+        let a1 = A1::a1().unwrap();
+        let stand = Stand::new(&a1, &robot::STAND_POSE).unwrap();
+        let reference = Arc::new(stand.reference(&a1, 10, 0.01).unwrap());
+        let cost = A1Cost::new(&a1, reference, 10, A1Weights::default(), true);
+        // FR (SDK leg 0) carries everything: its joints get R_min, the others R_max.
+        let mut f = [0.0; 12];
+        f[2] = 120.0;
+        let r = cost.grf_input_weight(&f);
+        for m in 0..NUM_MOTORS {
+            let jm = a1.chart().v_index(m) - 6;
+            let want = if m / 3 == 0 { 1e-3 } else { 1e-2 };
+            assert!((r[(jm, jm)] - want).abs() < 1e-15, "motor {m}: {} vs {want}", r[(jm, jm)]);
+        }
+        let r = cost.grf_input_weight(&[0.0; 12]);
+        assert!(r.diagonal().iter().all(|&v| v == 1e-2));
+        // Two equal legs: halfway.
+        f[5] = 120.0;
+        let r = cost.grf_input_weight(&f);
+        let jm = a1.chart().v_index(3) - 6;
+        assert!((r[(jm, jm)] - (1e-2 - 0.5 * 9e-3)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn the_torque_barrier_is_zero_inside_its_onset_and_its_gradient_is_exact() {
+        let a1 = A1::a1().unwrap();
+        let stand = Stand::new(&a1, &robot::STAND_POSE).unwrap();
+        let reference = Arc::new(stand.reference(&a1, 10, 0.01).unwrap());
+        let cost = A1Cost::new(&a1, reference, 10, A1Weights::default(), true);
+        let inside = Torques::from_element(20.0);
+        assert_eq!(cost.barrier(&inside), 0.0);
+        let u = Torques::from_fn(|j, _| if j == 4 { 31.0 } else { -29.5 + j as f64 * 0.1 });
+        let mut e = RunningExpansion::default();
+        cost.add_barrier_expansion(&u, &mut e);
+        let h = 1e-6;
+        for j in 0..NUM_MOTORS {
+            let mut d = Torques::zeros();
+            d[j] = h;
+            let fd = (cost.barrier(&(u + d)) - cost.barrier(&(u - d))) / (2.0 * h);
+            assert!((fd - e.lu[j]).abs() < 1e-6, "joint {j}: {fd} vs {}", e.lu[j]);
+        }
+    }
+}

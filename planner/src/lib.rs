@@ -1,0 +1,27 @@
+//! HiLQR MPC on the Unitree A1 (paper Sec. III-IV): the pieces that make the robot-free
+//! `hilqr` solver plan the whole A1 through contact changes.
+//!
+//! - [`system::A1`] — the A1 as a `hilqr::HybridSystem<37, 36, 12>`: stance-set modes, stance
+//!   dynamics flows, touchdown/liftoff guards, impact resets, analytic saltation matrices with
+//!   their fallbacks, the discrete step the backward pass linearises ([`step`]).
+//! - [`rollout::SimRollout`] — the line search's rollout engine over the time-stepping
+//!   simulator: the policy at every substep through the tracker's motor split, debounced
+//!   contact masks as modes, per-foot forces per knot.
+//!
+//! Layout: states and inputs in the model's joint order ([`dynamics::chart`]); the SDK order
+//! appears only where the planner talks to topics.
+#![warn(missing_docs)]
+
+pub mod cost;
+pub mod problem;
+pub mod rollout;
+pub mod step;
+pub mod system;
+pub mod target;
+
+pub use cost::{A1Cost, A1Weights};
+pub use problem::{A1Solver, ProblemError, ProblemSettings, StandProblem};
+pub use rollout::{SimRollout, SimRolloutSettings};
+pub use system::{A1Data, A1Settings, Torques, A1};
+pub use step::StepModel;
+pub use target::Stand;

@@ -1,0 +1,190 @@
+//! The discrete step over one knot Δ that the backward pass linearises (the system's
+//! `exact_flow`): semi-implicit Euler with a trapezoidal position update,
+//!
+//! v' = v + h·q̈_S(q, v, u),   q' = q ⊕ h·(v + v')/2.
+//!
+//! Why this step: the rollout it must predict is itself a 1 ms time-stepping simulation, so
+//! RK4's accuracy buys nothing at 4× the cost (planner.md §1), and the trapezoidal position
+//! update gives ∂q'/∂u = h²/2·M_S⁻¹, the zero-order-hold value, where plain semi-implicit
+//! Euler (q' = q ⊕ h·v') doubles it. The measured one-knot prediction errors against the
+//! simulator are in the crate's README and `tests/prediction.rs`.
+//!
+//! Jacobians (tangent coordinates; J_q, J_w the Jacobians of q ⊕ w):
+//! ∂v'/∂(q, v, u) = (h·F_q, I + h·F_v, h·F_u), ∂w/∂(·) = h/2·(∂v/∂(·) + ∂v'/∂(·)),
+//! ∂q'/∂q = J_q + J_w·∂w/∂q, ∂q'/∂v = J_w·∂w/∂v, ∂q'/∂u = J_w·∂w/∂u.
+
+use crate::system::{A1Data, Torques};
+use dynamics::chart::{integrate_state, integrate_state_jacobians, State, StateMatrix, StateTangent};
+use dynamics::{aba, aba_derivatives, impact_map, impact_map_derivatives, stance_dynamics, stance_dynamics_derivatives, DynamicsError, Model, StanceSet};
+use hilqr::system::{InputMatrix, TangentMatrix};
+use nalgebra::{SMatrix, SVector};
+use robot::{NDX, NQ, NUM_MOTORS, NV};
+
+type M18 = SMatrix<f64, NV, NV>;
+type V18 = SVector<f64, NV>;
+type B18 = SMatrix<f64, NV, NUM_MOTORS>;
+
+/// Which discrete stance model the backward pass linearises.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum StepModel {
+    /// Acceleration-level stance dynamics (eq. 40-41), v' = v + h·q̈_S, q' = q ⊕ h(v + v')/2.
+    /// A velocity that moves a stance foot keeps moving it (J q̈ + J̇ v = 0 only holds the
+    /// foot's acceleration), where the simulator's contact stops the foot within one step.
+    AccelerationTrapezoid,
+    /// Velocity-level (time-stepping) stance: a free step v_f = v + h·q̈_free, then the plastic
+    /// projection v' = P_S(q)·v_f that stops every stance foot (the impact map), q' = q ⊕ h·v'.
+    /// The simulator's structure, without friction limits and Baumgarte.
+    ProjectedEuler,
+    /// [`StepModel::ProjectedEuler`] with q' = q ⊕ h·(P_S v + v')/2: the zero-order-hold input
+    /// gain ∂q'/∂u ≈ h²/2·P M⁻¹ at the price of a second projection.
+    ProjectedTrapezoid,
+}
+
+/// One step of `h` from x in `mode` with u held under `model_kind`; with `jac`, also
+/// A = ∂x'/∂x and B = ∂x'/∂u (tangent coordinates).
+#[allow(clippy::too_many_arguments)]
+pub fn discrete_step(
+    kind: StepModel,
+    model: &Model,
+    data: &mut A1Data,
+    mode: StanceSet,
+    x: &State,
+    u: &Torques,
+    h: f64,
+    jac: Option<(&mut TangentMatrix<NDX>, &mut InputMatrix<NDX, NUM_MOTORS>)>,
+) -> Result<State, DynamicsError> {
+    match kind {
+        StepModel::AccelerationTrapezoid => trapezoid_euler(model, data, mode, x, u, h, jac),
+        StepModel::ProjectedEuler => projected(model, data, mode, x, u, h, jac, false),
+        StepModel::ProjectedTrapezoid => projected(model, data, mode, x, u, h, jac, true),
+    }
+}
+
+fn to_m18(m: &nalgebra::DMatrix<f64>) -> M18 {
+    M18::from_fn(|r, c| m[(r, c)])
+}
+
+/// Free step plus plastic projection (see [`StepModel::ProjectedEuler`]).
+#[allow(clippy::too_many_arguments)]
+fn projected(
+    model: &Model,
+    data: &mut A1Data,
+    mode: StanceSet,
+    x: &State,
+    u: &Torques,
+    h: f64,
+    jac: Option<(&mut TangentMatrix<NDX>, &mut InputMatrix<NDX, NUM_MOTORS>)>,
+    trapezoid: bool,
+) -> Result<State, DynamicsError> {
+    data.load(x, u);
+    let v_now: V18 = x.fixed_rows::<NV>(NQ).into_owned();
+    let stance = !mode.is_empty();
+    let want = jac.is_some();
+    // Free acceleration and its derivatives.
+    let (acc, fq, fv, fu) = {
+        let (q, v, tau, dd, _) = data.parts_with_scratch();
+        if want {
+            let d = aba_derivatives(model, dd, q, v, tau)?;
+            (V18::from_column_slice(d.ddq.as_slice()), to_m18(d.ddq_dq), to_m18(d.ddq_dv), B18::from_fn(|r, c| d.minv[(r, 6 + c)]))
+        } else {
+            (V18::from_column_slice(aba(model, dd, q, v, tau)?.as_slice()), M18::zeros(), M18::zeros(), B18::zeros())
+        }
+    };
+    let v_free = v_now + acc * h;
+    // v' = P(q) v_free, with ∂v'/∂q (at fixed v_free) and ∂v'/∂v_free.
+    let project = |data: &mut A1Data, vin: &V18| -> Result<(V18, M18, M18), DynamicsError> {
+        if !stance {
+            return Ok((*vin, M18::zeros(), M18::identity()));
+        }
+        let (q, _, _, dd, buf) = data.parts_with_scratch();
+        buf.copy_from_slice(vin.as_slice());
+        if want {
+            let d = impact_map_derivatives(model, dd, q, buf, mode)?;
+            Ok((V18::from_column_slice(d.v_plus.as_slice()), to_m18(d.v_plus_dq), to_m18(d.v_plus_dv)))
+        } else {
+            Ok((V18::from_column_slice(impact_map(model, dd, q, buf, mode)?.v_plus.as_slice()), M18::zeros(), M18::zeros()))
+        }
+    };
+    let (v_next, pq, pv) = project(data, &v_free)?;
+    let (v_start, p0q, p0v) = if trapezoid { project(data, &v_now)? } else { (v_next, M18::zeros(), M18::zeros()) };
+    let w = if trapezoid { (v_start + v_next) * (0.5 * h) } else { v_next * h };
+    let mut dx = StateTangent::zeros();
+    dx.fixed_rows_mut::<NV>(0).copy_from(&w);
+    dx.fixed_rows_mut::<NV>(NV).copy_from(&(v_next - v_now));
+    let x_next = integrate_state(x, &dx)?;
+    if let Some((a, b)) = jac {
+        let (mut jx, mut jw) = (StateMatrix::zeros(), StateMatrix::zeros());
+        integrate_state_jacobians(&dx, &mut jx, &mut jw);
+        let jq: M18 = jx.fixed_view::<NV, NV>(0, 0).into_owned();
+        let jw: M18 = jw.fixed_view::<NV, NV>(0, 0).into_owned();
+        let eye = M18::identity();
+        let dvn_dq = pq + pv * fq * h;
+        let dvn_dv = pv * (eye + fv * h);
+        let dvn_du = pv * fu * h;
+        let (dw_dq, dw_dv, dw_du) = if trapezoid {
+            ((p0q + dvn_dq) * (0.5 * h), (p0v + dvn_dv) * (0.5 * h), dvn_du * (0.5 * h))
+        } else {
+            (dvn_dq * h, dvn_dv * h, dvn_du * h)
+        };
+        a.fixed_view_mut::<NV, NV>(0, 0).copy_from(&(jq + jw * dw_dq));
+        a.fixed_view_mut::<NV, NV>(0, NV).copy_from(&(jw * dw_dv));
+        a.fixed_view_mut::<NV, NV>(NV, 0).copy_from(&dvn_dq);
+        a.fixed_view_mut::<NV, NV>(NV, NV).copy_from(&dvn_dv);
+        b.fixed_view_mut::<NV, NUM_MOTORS>(0, 0).copy_from(&(jw * dw_du));
+        b.fixed_view_mut::<NV, NUM_MOTORS>(NV, 0).copy_from(&dvn_du);
+    }
+    Ok(x_next)
+}
+
+/// One step of `h` from x in `mode` with u held; with `jac`, also A = ∂x'/∂x and B = ∂x'/∂u.
+fn trapezoid_euler(
+    model: &Model,
+    data: &mut A1Data,
+    mode: StanceSet,
+    x: &State,
+    u: &Torques,
+    h: f64,
+    jac: Option<(&mut TangentMatrix<NDX>, &mut InputMatrix<NDX, NUM_MOTORS>)>,
+) -> Result<State, DynamicsError> {
+    data.load(x, u);
+    let (q, v, tau, dd, _) = data.parts_with_scratch();
+    let v_now: SVector<f64, NV> = x.fixed_rows::<NV>(NQ).into_owned();
+    let (ddq, derivs) = match jac {
+        None => {
+            let s = stance_dynamics(model, dd, q, v, tau, mode)?;
+            (SVector::<f64, NV>::from_column_slice(s.ddq.as_slice()), None)
+        }
+        Some(j) => {
+            let d = stance_dynamics_derivatives(model, dd, q, v, tau, mode)?;
+            let fq = M18::from_fn(|r, c| d.ddq_dq[(r, c)]);
+            let fv = M18::from_fn(|r, c| d.ddq_dv[(r, c)]);
+            let fu = SMatrix::<f64, NV, NUM_MOTORS>::from_fn(|r, c| d.ddq_dtau[(r, 6 + c)]);
+            (SVector::<f64, NV>::from_column_slice(d.ddq.as_slice()), Some((j, fq, fv, fu)))
+        }
+    };
+    let v_next = v_now + ddq * h;
+    let w = (v_now + v_next) * (0.5 * h);
+    let mut dx = StateTangent::zeros();
+    dx.fixed_rows_mut::<NV>(0).copy_from(&w);
+    dx.fixed_rows_mut::<NV>(NV).copy_from(&(v_next - v_now));
+    let x_next = integrate_state(x, &dx)?;
+    if let Some(((a, b), fq, fv, fu)) = derivs {
+        let (mut jx, mut jw) = (StateMatrix::zeros(), StateMatrix::zeros());
+        integrate_state_jacobians(&dx, &mut jx, &mut jw);
+        let jq: M18 = jx.fixed_view::<NV, NV>(0, 0).into_owned();
+        let jw: M18 = jw.fixed_view::<NV, NV>(0, 0).into_owned();
+        let eye = M18::identity();
+        let dvn_dq = fq * h;
+        let dvn_dv = eye + fv * h;
+        let dvn_du = fu * h;
+        let hh = 0.5 * h;
+        a.fixed_view_mut::<NV, NV>(0, 0).copy_from(&(jq + jw * (dvn_dq * hh)));
+        a.fixed_view_mut::<NV, NV>(0, NV).copy_from(&(jw * ((eye + dvn_dv) * hh)));
+        a.fixed_view_mut::<NV, NV>(NV, 0).copy_from(&dvn_dq);
+        a.fixed_view_mut::<NV, NV>(NV, NV).copy_from(&dvn_dv);
+        b.fixed_view_mut::<NV, NUM_MOTORS>(0, 0).copy_from(&(jw * (dvn_du * hh)));
+        b.fixed_view_mut::<NV, NUM_MOTORS>(NV, 0).copy_from(&dvn_du);
+    }
+    Ok(x_next)
+}
