@@ -1,23 +1,37 @@
 //! Estimator accuracy against the simulator's ground truth under its default sensor-noise profile
-//! (sim's `NoiseProfile`): the bounds of the issue. A filter with a wrong frame, a wrong sign in a
-//! measurement or a bad contact trust would miss them by orders of magnitude.
+//! (sim's `NoiseProfile`), bounded near the published figures (README "Estimator vs ground truth",
+//! `cargo run --release -p estimator --example estimator_eval -- --json`): stand height error
+//! 3e-5 m, velocity RMS 0.0010 m/s; stepping in place 0.0012 m/s.
+//!
+//! Margins: the runs are seeded, so the figures move only when the filter, the simulator or the
+//! noise profile changes; +50 % on the velocity RMS and 3× on the height error (a figure of tens
+//! of µm) leave room for such retuning, while an estimate 0.1 mm high or with a 1.5 mm/s velocity
+//! bias fails (the old bounds, 5 mm and 20-50 mm/s, passed both).
 
 #[path = "../examples/estimator_eval/harness.rs"]
 mod harness;
 
+/// Published: max height error after the first second 3e-5 m; velocity RMS 0.0010 m/s.
+const STAND_HEIGHT_M: f64 = 3e-5;
+const STAND_VEL_RMS_MPS: f64 = 0.0010;
+/// Published: velocity RMS stepping in place 0.0012 m/s.
+const STEPPING_VEL_RMS_MPS: f64 = 0.0012;
+
 #[test]
-fn standing_10_s_height_within_5_mm_and_velocity_rms_within_2_cm_per_s() {
+fn standing_10_s_height_and_velocity_errors_near_the_published_figures() {
     let a = harness::run(harness::STAND_10S, harness::stand);
-    assert!(a.max_height_err_m <= 0.005, "height error {}", a.max_height_err_m);
-    assert!(a.vel_rms_mps <= 0.02, "velocity RMS {}", a.vel_rms_mps);
+    eprintln!("stand: height error {:.6} m, velocity RMS {:.5} m/s", a.max_height_err_m, a.vel_rms_mps);
+    assert!(a.max_height_err_m <= 3.0 * STAND_HEIGHT_M, "height error {} m (published {STAND_HEIGHT_M})", a.max_height_err_m);
+    assert!(a.vel_rms_mps <= 1.5 * STAND_VEL_RMS_MPS, "velocity RMS {} m/s (published {STAND_VEL_RMS_MPS})", a.vel_rms_mps);
 }
 
 #[test]
-fn stepping_in_place_velocity_rms_within_5_cm_per_s() {
+fn stepping_in_place_velocity_rms_near_the_published_figure() {
     let a = harness::run(harness::STEPPING_6S, harness::stepping);
+    eprintln!("stepping: velocity RMS {:.5} m/s", a.vel_rms_mps);
     assert!(a.liftoffs >= 10, "the schedule must actually lift feet: {} liftoffs", a.liftoffs);
     assert!(a.true_speed_rms_mps > 0.02, "the base must move: {}", a.true_speed_rms_mps);
-    assert!(a.vel_rms_mps <= 0.05, "velocity RMS {}", a.vel_rms_mps);
+    assert!(a.vel_rms_mps <= 1.5 * STEPPING_VEL_RMS_MPS, "velocity RMS {} m/s (published {STEPPING_VEL_RMS_MPS})", a.vel_rms_mps);
 }
 
 #[test]
