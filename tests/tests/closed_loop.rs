@@ -65,7 +65,11 @@ fn a_lateral_push_of_half_a_metre_per_second_is_rejected() {
     let v = finish(start(&prefix, &sc, "lock-step"), Duration::from_secs(120));
     eprintln!("push 0.5 m/s: {v}");
     assert_eq!(v["fell"], false);
-    assert!(v["max_lateral_dev_m"].as_f64().unwrap() <= 0.1, "{v}");
+    // The push happened and moved the robot: standing still under noise deviates < 0.01 m (the
+    // 60 s stand test), this push 0.07 m (README). Without the push the test must fail.
+    let dev = v["max_lateral_dev_m"].as_f64().unwrap();
+    assert!(dev >= 0.03, "max lateral deviation {dev} m: the push was not felt\n{v}");
+    assert!(dev <= 0.1, "{v}");
     assert!(v["max_foot_slip_m"].as_f64().unwrap() < 0.02, "{v}");
     assert!(v["final_offset_m"].as_f64().unwrap() < 0.01, "{v}");
 }
@@ -218,8 +222,11 @@ fn the_estimator_process_tracks_ground_truth_while_standing_under_noise() {
     }
     let _ = finish(stack, Duration::from_secs(30));
     let rms = (sq / n.max(1) as f64).sqrt();
-    eprintln!("estimator vs ground truth over {n} paired samples: height error max {max_h:.5} m, velocity RMS {rms:.5} m/s");
+    eprintln!("estimator vs ground truth over {n} paired samples: height error max {max_h:.6} m, velocity RMS {rms:.5} m/s");
     assert!(n > 1000, "paired samples: {n}");
-    assert!(max_h <= 0.005, "height error {max_h}");
-    assert!(rms <= 0.02, "velocity RMS {rms}");
+    // Near the published figures (README "Estimator vs ground truth": stand height error 3e-5 m,
+    // velocity RMS 0.0010 m/s), with the margins of estimator/tests/accuracy.rs: 3x on the height
+    // (tens of µm), +50 % on the velocity RMS. This run measured 2e-5 m and 0.00099 m/s.
+    assert!(max_h <= 3.0 * 3e-5, "height error {max_h} m (published 3e-5)");
+    assert!(rms <= 1.5 * 0.0010, "velocity RMS {rms} m/s (published 0.0010)");
 }
