@@ -11,7 +11,6 @@ use hilqr::systems::{BallMode, BouncingBall};
 use hilqr::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
-use std::time::Duration;
 
 fn pool(threads: usize) -> Arc<rayon::ThreadPool> {
     Arc::new(rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool"))
@@ -113,12 +112,27 @@ fn best_accepted_never_costs_more_than_first_accepted_in_one_line_search() {
 
 #[test]
 fn a_solve_ends_within_its_wall_clock_budget_with_its_best_iterate() {
-    // 3-3 "No Ext." runs 60 iterations without converging; a 2 ms budget cuts it short.
+    // 3-3 "No Ext." runs its full iteration cap without converging. Unbudgeted first, in the same
+    // process, to scale the bound: the budgeted solve must stop after at most the budget plus a
+    // few iterations (one may be in flight when the budget expires; slack for a loaded machine),
+    // which is a small fraction of the unbudgeted solve — a solver that ignored its budget fails.
     let (mut s, x0, u) = table1_problem(3, 3, Table1Method::NoExtension);
-    s.settings.time_budget = Some(Duration::from_millis(2));
+    let full = s.solve(&x0, BallMode::Falling, &u).expect("solve");
+    assert_ne!(full.status, SolveStatus::Converged, "the problem must not converge on its own");
+    let per_iteration = full.solve_time / full.iterations.max(1) as u32;
+    let budget = full.solve_time / 10;
+    let (mut s, x0, u) = table1_problem(3, 3, Table1Method::NoExtension);
+    s.settings.time_budget = Some(budget);
     let r = s.solve(&x0, BallMode::Falling, &u).expect("solve");
+    eprintln!(
+        "unbudgeted: {} iterations in {:?} ({per_iteration:?} each); budget {budget:?}: {} iterations in {:?}",
+        full.iterations, full.solve_time, r.iterations, r.solve_time
+    );
     assert_eq!(r.status, SolveStatus::TimeBudget);
-    assert!(r.solve_time < Duration::from_millis(500), "{:?}", r.solve_time); // loose: one iteration of slack
+    let bound = budget + 3 * per_iteration;
+    assert!(bound < full.solve_time / 2, "the bound {bound:?} must be tighter than the unbudgeted solve {:?}", full.solve_time);
+    assert!(r.solve_time <= bound, "budget {budget:?} overrun: {:?} (bound {bound:?})", r.solve_time);
+    assert!(r.iterations < full.iterations, "{} iterations, as many as without a budget", r.iterations);
     assert!(r.cost <= r.history[0].cost);
 }
 
