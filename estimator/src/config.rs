@@ -4,7 +4,7 @@ use serde::{Deserialize, Serialize};
 
 /// Noise settings of the linear Kalman filter. The scalings are Cheetah-Software's
 /// `LinearKFPositionVelocityEstimator` parameters (identical in its Mini Cheetah and Cheetah 3
-/// YAML files); the base matrices are Q0 = blockdiag(dt/20·I₃, dt·9.8/20·I₃, dt·I₁₂) and R0 = I.
+/// YAML files); the base matrices are Q0 = blockdiag(dt/20·I₃, dt·g/20·I₃ (g = `robot::GRAVITY`; Cheetah-Software writes 9.8), dt·I₁₂) and R0 = I.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, rename_all = "kebab-case", deny_unknown_fields)]
 pub struct KfConfig {

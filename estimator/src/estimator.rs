@@ -4,7 +4,8 @@
 
 use dynamics::{foot_kinematics_in_base, Data, Model, MotorMap};
 use glam::{DQuat, DVec3};
-use msgs::conventions::{quat_from_xyzw, quat_to_xyzw, GRAVITY_WORLD};
+use msgs::conventions::{quat_from_xyzw, quat_to_xyzw};
+use robot::GRAVITY_WORLD;
 use msgs::{EstimatedState, LowState, HEALTH_DEGRADED, HEALTH_STALE_INPUT, HEALTH_TIME_RESET};
 use nalgebra::{DVector, Vector3};
 use robot::{NUM_LEGS, NUM_MOTORS};
@@ -119,8 +120,7 @@ impl Estimator {
     pub fn update(&mut self, ls: &LowState, out: &mut EstimatedState) {
         let q_imu = quat_from_xyzw(&ls.imu.quaternion_xyzw).normalize();
         let yaw_offset = *self.yaw_offset.get_or_insert_with(|| {
-            let (yaw, _, _) = q_imu.to_euler(glam::EulerRot::ZYX);
-            DQuat::from_rotation_z(-yaw)
+            DQuat::from_rotation_z(-robot::attitude::yaw(&quat_to_xyzw(q_imu)))
         });
         let rot = (yaw_offset * q_imu).normalize();
         let omega = DVec3::from_array(ls.imu.gyroscope);

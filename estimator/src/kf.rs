@@ -102,7 +102,7 @@ impl LinearKf {
         let c = &self.cfg;
         for k in 0..3 {
             self.p[(k, k)] += dt / 20.0 * c.imu_process_noise_position;
-            self.p[(3 + k, 3 + k)] += dt * 9.8 / 20.0 * c.imu_process_noise_velocity;
+            self.p[(3 + k, 3 + k)] += dt * robot::GRAVITY / 20.0 * c.imu_process_noise_velocity;
         }
         for (leg, &t) in trust.iter().enumerate() {
             let q = dt * c.foot_process_noise_position * self.untrust(t);

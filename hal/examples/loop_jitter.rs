@@ -18,10 +18,7 @@ fn arg(name: &str) -> Option<String> {
 }
 
 fn percentile(sorted: &[f64], p: f64) -> f64 {
-    if sorted.is_empty() {
-        return 0.0;
-    }
-    sorted[((sorted.len() - 1) as f64 * p).round() as usize]
+    robot::stats::percentile_sorted(sorted, p).unwrap_or(0.0)
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -68,7 +65,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     // Steady state only: forwarded commands (skips start-up and the shutdown tail).
     let times: Vec<_> = log.iter().filter(|r| r.kind == CommandKind::Active).map(|r| r.at).collect();
     let mut dev: Vec<f64> = times.windows(2).map(|w| ((w[1] - w[0]).as_secs_f64() * 1e6 - period_us).abs()).collect();
-    dev.sort_by(|a, b| a.total_cmp(b));
+    robot::stats::sort(&mut dev);
     let (p50, p99, p999, max) = (percentile(&dev, 0.5), percentile(&dev, 0.99), percentile(&dev, 0.999), dev.last().copied().unwrap_or(0.0));
     let l = report.lateness;
     let c = report.counters;

@@ -58,10 +58,7 @@ struct Args {
 }
 
 fn percentile(sorted: &[f64], p: f64) -> f64 {
-    if sorted.is_empty() {
-        return f64::NAN;
-    }
-    sorted[((sorted.len() - 1) as f64 * p).round() as usize]
+    robot::stats::percentile_sorted(sorted, p).unwrap_or(f64::NAN)
 }
 
 #[derive(Debug, Clone, Copy, Default)]
@@ -75,7 +72,7 @@ struct Measured {
 }
 
 fn summarise(mut lat_us: Vec<f64>, lost: u64) -> Measured {
-    lat_us.sort_by(|a, b| a.total_cmp(b));
+    robot::stats::sort(&mut lat_us);
     Measured { p50: percentile(&lat_us, 0.5), p99: percentile(&lat_us, 0.99), max: *lat_us.last().unwrap_or(&f64::NAN), received: lat_us.len(), lost, validate_p50: f64::NAN }
 }
 
@@ -128,7 +125,7 @@ fn run_sub<T: Topic>(a: &Args) {
         }
     }
     let lost = sub.stats().lost + total.saturating_sub(last_seq.map_or(0, |s| s + 1));
-    validate_us.sort_by(|a, b| a.total_cmp(b));
+    robot::stats::sort(&mut validate_us);
     let mut m = summarise(lat, lost);
     m.validate_p50 = percentile(&validate_us, 0.5);
     print_measured(&m);

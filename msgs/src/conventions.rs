@@ -22,8 +22,8 @@ pub fn xyzw_to_sdk_wxyz(q: [f64; 4]) -> [f64; 4] {
     [q[3], q[0], q[1], q[2]]
 }
 
-/// Gravity in the world frame, m/s² (z up).
-pub const GRAVITY_WORLD: [f64; 3] = [0.0, 0.0, -9.81];
+/// Gravity in the world frame, m/s² (z up): the `robot` crate's one definition.
+pub const GRAVITY_WORLD: [f64; 3] = robot::GRAVITY_WORLD;
 
 /// The specific force an ideal accelerometer at rest reads in a frame with orientation `q_world`:
 /// f = Rᵀ(a − g) with a = 0, i.e. +9.81 along the world's up axis expressed in the sensor frame.

@@ -15,6 +15,8 @@
 //! ```
 #![deny(missing_docs)]
 
+pub mod attitude;
+pub mod fall;
 pub mod limits;
 pub mod motors;
 pub mod physics;

@@ -31,8 +31,7 @@ fn load_average() -> f64 {
 }
 
 fn median(mut x: Vec<f64>) -> f64 {
-    x.sort_by(f64::total_cmp);
-    x[x.len() / 2]
+    robot::stats::median(&mut x).unwrap_or(f64::NAN)
 }
 
 fn main() {

@@ -1,8 +1,8 @@
 //! The scenario's referee: fall, deviation, foot slip and end-to-end latency, judged on the true
 //! state, with the definitions every test and summary of the stack uses.
 //!
-//! - **fell**: trunk height < 0.15 m, or |roll| or |pitch| > 0.8 rad, or any trunk-ground contact
-//!   (a corner of the trunk's collision box, 0.267 × 0.194 × 0.114 m, below the ground);
+//! - **fell**: [`robot::fall`] — trunk height < 0.15 m, or |roll| or |pitch| > 0.8 rad, or any
+//!   trunk-ground contact (a corner of the trunk's collision box below the ground), at any tick;
 //! - **lateral deviation**: base displacement perpendicular to the initial heading;
 //! - **foot slip**: horizontal travel of a foot while it is in contact (summed over the run, the
 //!   largest foot reported);
@@ -16,12 +16,6 @@ use nalgebra::{UnitQuaternion, Vector3};
 use robot::NUM_LEGS;
 use serde::Serialize;
 
-/// Trunk collision box half-extents (ROS `const.xacro`), m.
-const TRUNK_HALF: [f64; 3] = [0.267 / 2.0, 0.194 / 2.0, 0.114 / 2.0];
-/// Height below which the trunk counts as fallen, m.
-pub const FALL_HEIGHT_M: f64 = 0.15;
-/// Roll or pitch beyond which the robot counts as fallen, rad.
-pub const FALL_TILT_RAD: f64 = 0.8;
 const LATENCY_SLOTS: usize = 256;
 
 /// What the referee measured.
@@ -77,7 +71,8 @@ impl Judge {
     /// Observe the true state after a tick: base position and orientation, foot contact points and
     /// the contact mask.
     pub fn observe(&mut self, p: Vector3<f64>, rot: &UnitQuaternion<f64>, feet: &[Vector3<f64>; NUM_LEGS], mask: u8) {
-        let (roll, pitch, yaw) = rot.euler_angles();
+        let q = [rot.i, rot.j, rot.k, rot.w];
+        let yaw = robot::attitude::yaw(&q);
         let (p0, yaw0) = *self.start.get_or_insert((p, yaw));
         let d = p - p0;
         let lateral = -yaw0.sin() * d.x + yaw0.cos() * d.y;
@@ -85,17 +80,9 @@ impl Judge {
         v.max_lateral_dev_m = v.max_lateral_dev_m.max(lateral.abs());
         v.final_offset_m = (d.x * d.x + d.y * d.y).sqrt();
         v.min_trunk_height_m = v.min_trunk_height_m.min(p.z);
-        v.max_tilt_rad = v.max_tilt_rad.max(roll.abs()).max(pitch.abs());
-        let mut lowest_corner = f64::INFINITY;
-        for sx in [-1.0, 1.0] {
-            for sy in [-1.0, 1.0] {
-                for sz in [-1.0, 1.0] {
-                    let c = p + rot * Vector3::new(sx * TRUNK_HALF[0], sy * TRUNK_HALF[1], sz * TRUNK_HALF[2]);
-                    lowest_corner = lowest_corner.min(c.z);
-                }
-            }
-        }
-        if p.z < FALL_HEIGHT_M || roll.abs() > FALL_TILT_RAD || pitch.abs() > FALL_TILT_RAD || lowest_corner < 0.0 {
+        let fall = robot::fall::FallCheck::of(&[p.x, p.y, p.z], &q, 0.0);
+        v.max_tilt_rad = v.max_tilt_rad.max(fall.tilt_rad);
+        if fall.fell() {
             v.fell = true;
         }
         for (i, f) in feet.iter().enumerate() {
@@ -136,8 +123,8 @@ impl Judge {
         }
         if !self.latencies_us.is_empty() {
             let mut l = self.latencies_us.clone();
-            l.sort_by(|a, b| a.total_cmp(b));
-            let at = |q: f64| l[((l.len() - 1) as f64 * q).round() as usize];
+            robot::stats::sort(&mut l);
+            let at = |q: f64| robot::stats::percentile_sorted(&l, q).unwrap_or(0.0);
             v.end_to_end_latency_p50_us = at(0.5);
             v.end_to_end_latency_p99_us = at(0.99);
         }
@@ -173,9 +160,41 @@ mod tests {
         j.observe(Vector3::new(0.0, 0.05, 0.28), &UnitQuaternion::identity(), &f, 0b1101);
         let v = j.verdict();
         assert!((v.max_foot_slip_m - 0.03).abs() < 1e-12 && (v.max_lateral_dev_m - 0.05).abs() < 1e-12 && !v.fell);
-        // Rolled 0.5 rad at 0.2 m: not beyond the tilt limit, but a trunk corner touches the ground.
-        j.observe(Vector3::new(0.0, 0.05, 0.09), &UnitQuaternion::from_euler_angles(0.5, 0.0, 0.0), &f, 0b1111);
-        assert!(j.verdict().fell);
+    }
+
+    #[test]
+    fn each_fall_rule_alone_is_a_fall() {
+        // Each pose breaks exactly one part of the rule; the others hold with margin.
+        let poses = [
+            ("height", 0.14, UnitQuaternion::identity()),
+            ("tilt", 0.40, UnitQuaternion::from_euler_angles(0.85, 0.0, 0.0)),
+            // Rolled and pitched 0.78 rad (< 0.8) at 0.16 m (> 0.15): a corner of the trunk box is
+            // 1 cm below the ground — only the trunk-contact rule sees it.
+            ("corner", 0.16, UnitQuaternion::from_euler_angles(0.78, 0.78, 0.0)),
+        ];
+        for (rule, z, rot) in poses {
+            let mut j = Judge::new();
+            j.observe(Vector3::new(0.0, 0.0, 0.28), &UnitQuaternion::identity(), &feet(), 0b1111);
+            assert!(!j.verdict().fell);
+            j.observe(Vector3::new(0.0, 0.0, z), &rot, &feet(), 0b1111);
+            let v = j.verdict();
+            let (roll, pitch, _) = rot.euler_angles();
+            let others_hold = match rule {
+                "height" => roll.abs().max(pitch.abs()) < 0.8,
+                "tilt" => z > 0.15,
+                _ => z > 0.15 && roll.abs().max(pitch.abs()) < 0.8,
+            };
+            assert!(others_hold, "{rule}: the pose must break only its own rule");
+            assert!(v.fell, "{rule} alone is not judged a fall: {v:?}");
+        }
+        // The corner pose is one: a box corner is below the ground.
+        let rot = UnitQuaternion::from_euler_angles(0.78, 0.78, 0.0);
+        let lowest = [-1.0, 1.0]
+            .iter()
+            .flat_map(|&a| [-1.0, 1.0].map(move |b| (a, b)))
+            .flat_map(|(a, b)| [-1.0, 1.0].map(move |c| (rot * Vector3::new(a * 0.1335, b * 0.097, c * 0.057)).z + 0.16))
+            .fold(f64::INFINITY, f64::min);
+        assert!(lowest < 0.0, "{lowest}");
     }
 
     #[test]

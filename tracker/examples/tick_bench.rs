@@ -41,13 +41,17 @@ fn main() {
         stand_us.push(t0.elapsed().as_secs_f64() * 1e6 / calls as f64);
         std::hint::black_box(acc);
     }
-    plan_us.sort_by(|a, b| a.total_cmp(b));
-    stand_us.sort_by(|a, b| a.total_cmp(b));
+    robot::stats::sort(&mut plan_us);
+    robot::stats::sort(&mut stand_us);
     let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
     println!("tracker tick (law + motor split), median of 7 runs of {calls} ticks; load {}", load.split_whitespace().next().unwrap_or("?"));
-    println!("  following a 64-knot plan (interpolated): {:.2} µs (min {:.2}, max {:.2})", plan_us[3], plan_us[0], plan_us[6]);
-    println!("  stand reference:                         {:.2} µs (min {:.2}, max {:.2})", stand_us[3], stand_us[0], stand_us[6]);
+    println!("  following a 64-knot plan (interpolated): {:.2} µs (min {:.2}, max {:.2})", median(&plan_us), plan_us[0], plan_us[plan_us.len() - 1]);
+    println!("  stand reference:                         {:.2} µs (min {:.2}, max {:.2})", median(&stand_us), stand_us[0], stand_us[stand_us.len() - 1]);
     if json {
-        println!("{{\"plan_tick_us\":{:.3},\"stand_tick_us\":{:.3},\"runs\":7,\"calls\":{calls}}}", plan_us[3], stand_us[3]);
+        println!("{{\"plan_tick_us\":{:.3},\"stand_tick_us\":{:.3},\"runs\":7,\"calls\":{calls}}}", median(&plan_us), median(&stand_us));
     }
+}
+
+fn median(sorted: &[f64]) -> f64 {
+    robot::stats::percentile_sorted(sorted, 0.5).unwrap_or(f64::NAN)
 }

@@ -110,11 +110,6 @@ fn damping(est: Option<&EstimatedState>, kd: f64) -> [MotorCmd; robot::NUM_MOTOR
     })
 }
 
-fn yaw_of(q: &[f64; 4]) -> f64 {
-    let (x, y, z, w) = (q[0], q[1], q[2], q[3]);
-    (2.0 * (w * z + x * y)).atan2(1.0 - 2.0 * (y * y + z * z))
-}
-
 fn main() {
     let args = Args::parse();
     let cfg: TrackerConfig = match load_config(args.common.config.as_deref(), args.common.print_config) {
@@ -277,7 +272,7 @@ fn run(prefix: &str, cfg: &TrackerConfig, poll: bool, ground_truth: bool) -> Res
         if new_mode != mode {
             info!(from = ?mode, to = ?new_mode, "mode change");
             if new_mode == Mode::Stand || stand.is_none() {
-                let r = stand_planner.anchored(e.base_position[0], e.base_position[1], yaw_of(&e.base_orientation_xyzw));
+                let r = stand_planner.anchored(e.base_position[0], e.base_position[1], robot::attitude::yaw(&e.base_orientation_xyzw));
                 stand = Some(r);
             }
             mode = new_mode;
@@ -300,7 +295,7 @@ fn run(prefix: &str, cfg: &TrackerConfig, poll: bool, ground_truth: bool) -> Res
             }
             Mode::Stand => {
                 traj_id = 0;
-                let r = stand.get_or_insert_with(|| stand_planner.anchored(e.base_position[0], e.base_position[1], yaw_of(&e.base_orientation_xyzw)));
+                let r = stand.get_or_insert_with(|| stand_planner.anchored(e.base_position[0], e.base_position[1], robot::attitude::yaw(&e.base_orientation_xyzw)));
                 let o = law.stand(r, e);
                 debug_assert_eq!(o.following, Following::Stand);
                 o.motors

@@ -88,7 +88,7 @@ impl SwayPlanner {
             kn.q[7..].copy_from_slice(&j0);
             kn.v = [0.0; NV];
             // Base linear velocity is in the base frame; the stand is anchored with a yaw.
-            let yaw = 2.0 * self.stand.q[5].atan2(self.stand.q[6]);
+            let yaw = robot::attitude::yaw(&[self.stand.q[3], self.stand.q[4], self.stand.q[5], self.stand.q[6]]);
             kn.v[0] = yaw.sin() * vy;
             kn.v[1] = yaw.cos() * vy;
             for i in 0..NUM_MOTORS {

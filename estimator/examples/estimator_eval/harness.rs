@@ -120,8 +120,7 @@ pub fn run(scenario_toml: &str, schedule: Schedule) -> Accuracy {
     }
     acc.vel_rms_mps = (sq / n.max(1) as f64).sqrt();
     acc.true_speed_rms_mps = (speed_sq / n.max(1) as f64).sqrt();
-    times.sort_by(|a, b| a.total_cmp(b));
-    acc.update_us = times[times.len() / 2];
+    acc.update_us = robot::stats::median(&mut times).unwrap_or(f64::NAN);
     acc
 }
 

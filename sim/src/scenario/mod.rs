@@ -30,11 +30,10 @@
 //! [[motor-block]]           # motors give no torque for a while
 //! time-s = 4.0
 //! duration-s = 0.150
-//!
-//! [success]                 # judged at the end
-//! min-base-height-m = 0.15
-//! max-tilt-deg = 30.0
 //! ```
+//!
+//! The scenario ends with success when the robot has not fallen at its end, by the stack's one
+//! fall rule ([`robot::fall`]).
 
 mod noise;
 mod plant;
@@ -91,8 +90,6 @@ pub struct Scenario {
     pub push: Vec<Push>,
     /// Motor blocks.
     pub motor_block: Vec<MotorBlock>,
-    /// Success criterion, judged at the end.
-    pub success: Success,
 }
 
 impl Default for Scenario {
@@ -108,7 +105,6 @@ impl Default for Scenario {
             randomize: None,
             push: Vec::new(),
             motor_block: Vec::new(),
-            success: Success::default(),
         }
     }
 }
@@ -164,21 +160,6 @@ pub struct MotorBlock {
     pub duration_s: f64,
 }
 
-/// What counts as success at the end.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default, rename_all = "kebab-case", deny_unknown_fields)]
-pub struct Success {
-    /// Base above the ground by at least this, m. Default 0.15.
-    pub min_base_height_m: f64,
-    /// Base z axis within this angle of the vertical, degrees. Default 30.
-    pub max_tilt_deg: f64,
-}
-
-impl Default for Success {
-    fn default() -> Self {
-        Self { min_base_height_m: 0.15, max_tilt_deg: 30.0 }
-    }
-}
 
 impl Scenario {
     /// Parses and checks a scenario file's text.

@@ -226,13 +226,12 @@ impl ScenarioRunner {
         Ok(&self.output)
     }
 
-    /// Whether the success criterion holds now.
+    /// Whether the success criterion holds now: the robot has not fallen by the stack's one
+    /// rule ([`robot::fall`]: base height, roll / pitch, trunk-ground contact).
     pub fn success(&self) -> bool {
-        let s = &self.scenario.success;
-        let height = self.state.q[2] - self.sim.params().contact.ground_height;
-        let up = self.state.base_rotation() * Vector3::z();
-        let tilt = up.z.clamp(-1.0, 1.0).acos().to_degrees();
-        height >= s.min_base_height_m && tilt <= s.max_tilt_deg
+        let q = &self.state.q;
+        let rot = self.state.base_rotation();
+        !robot::fall::fell(&[q[0], q[1], q[2]], &[rot.i, rot.j, rot.k, rot.w], self.sim.params().contact.ground_height)
     }
 
     fn read_sensors(&mut self, dt: f64) {

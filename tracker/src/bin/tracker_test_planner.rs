@@ -57,10 +57,7 @@ fn main() {
         }
         assert!(start.elapsed() < Duration::from_secs(20), "no EstimatedState");
     };
-    let yaw = {
-        let q = first.base_orientation_xyzw;
-        (2.0 * (q[3] * q[2] + q[0] * q[1])).atan2(1.0 - 2.0 * (q[1] * q[1] + q[2] * q[2]))
-    };
+    let yaw = robot::attitude::yaw(&first.base_orientation_xyzw);
     let cfg = match &a.config {
         Some(p) => toml::from_str::<GainFile>(&std::fs::read_to_string(p).expect("read config")).expect("config").stand,
         None => StandConfig::default(),
