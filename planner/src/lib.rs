@@ -13,6 +13,7 @@
 #![warn(missing_docs)]
 
 pub mod cost;
+pub mod prediction;
 pub mod problem;
 pub mod rollout;
 pub mod step;

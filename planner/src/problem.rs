@@ -15,7 +15,7 @@ use dynamics::chart::State;
 use dynamics::StanceSet;
 use hilqr::mpc::HybridReference;
 use hilqr::solver::SolveReport;
-use hilqr::{ExtensionRule, LineSearchMode, Solver, SolverError, SolverSettings, StepMethod, TransitionLinearization};
+use hilqr::{ExtensionRule, LineSearchMode, Solver, SolverError, SolverSettings, StepLinearization, StepMethod, TransitionLinearization};
 use robot::{NDX, NUM_MOTORS, NX};
 use std::sync::Arc;
 
@@ -33,6 +33,11 @@ pub struct ProblemSettings {
     pub substeps: usize,
     /// Ξ or D_xR through transitions. Default Ξ.
     pub transition: TransitionLinearization,
+    /// Where a knot's event is placed in its linearisation. Default
+    /// [`StepLinearization::Exact`] (A = A_post·Ξ·A_pre), not the paper's event-at-end
+    /// (eq. 27-28): against the simulator the exact composition predicts a liftoff knot to 0.7 %
+    /// where event-at-end is off by 80 % (`examples/step_choice.rs`, crate README).
+    pub step_linearization: StepLinearization,
     /// Extension rule. Default [`ExtensionRule::ByModeWithin`] 50 ms.
     pub extension: ExtensionRule,
     /// Step sizes of the parallel line search. Default 12 (the paper's).
@@ -54,6 +59,7 @@ impl Default for ProblemSettings {
             dt: 0.01,
             substeps: 10,
             transition: TransitionLinearization::Saltation,
+            step_linearization: StepLinearization::Exact,
             extension: ExtensionRule::ByModeWithin { window_ms: 50 },
             step_sizes: 12,
             max_iterations: 30,
@@ -69,6 +75,7 @@ impl ProblemSettings {
     pub fn solver_settings(&self) -> SolverSettings {
         let mut s = SolverSettings {
             transition: self.transition,
+            step_linearization: self.step_linearization,
             extension: self.extension,
             convergence_tol: self.convergence_tol,
             max_iterations: self.max_iterations,
