@@ -463,26 +463,53 @@ where
         SolveReport { status, iterations, cost: self.reference.traj.cost, dj, mu, solve_time: start.elapsed(), history: self.history.clone() }
     }
 
+    /// Linearises every step of the reference: knots in parallel on the solver's pool when it
+    /// has one (each worker with the system data of one rollout slot, so nothing is allocated
+    /// and every knot's result is independent of which thread computed it), else serially.
     fn linearize_reference(&mut self) {
         let r = &self.reference.traj;
+        let n = r.horizon();
         let want_pre = self.cost.has_transition_cost();
-        for k in 0..r.horizon() {
+        let (sys, st) = (&self.system, &self.settings);
+        let one = |data: &mut S::Data, k: usize, a: &mut TangentMatrix<NDX>, b: &mut InputMatrix<NDX, NU>, pre: &mut Vec<PreEventMap<NDX, NU>>| {
             linearize_step(
-                &self.system,
-                &mut self.data,
-                &self.settings.integrator,
-                self.settings.transition,
-                self.settings.step_linearization,
+                sys,
+                data,
+                &st.integrator,
+                st.transition,
+                st.step_linearization,
                 r.modes[k],
                 r.time(k),
                 r.dt,
                 &r.xs[k],
                 &r.us[k],
                 &r.events[k],
-                &mut self.a[k],
-                &mut self.b[k],
-                if want_pre { Some(&mut self.pre_maps[k]) } else { None },
+                a,
+                b,
+                if want_pre { Some(pre) } else { None },
             );
+        };
+        let workers = self.pool.as_deref().map_or(1, |p| p.current_num_threads()).min(self.slots.len());
+        match self.pool.as_deref() {
+            Some(pool) if workers >= 2 && n >= 2 => {
+                use rayon::prelude::*;
+                let chunk = n.div_ceil(workers);
+                let (a, b, pre, slots) = (&mut self.a, &mut self.b, &mut self.pre_maps, &mut self.slots[..workers]);
+                pool.install(|| {
+                    a.par_chunks_mut(chunk).zip(b.par_chunks_mut(chunk)).zip(pre.par_chunks_mut(chunk)).zip(slots.par_iter_mut()).enumerate().for_each(
+                        |(c, (((ac, bc), pc), slot))| {
+                            for j in 0..ac.len() {
+                                one(&mut slot.policy_scratch.data, c * chunk + j, &mut ac[j], &mut bc[j], &mut pc[j]);
+                            }
+                        },
+                    );
+                });
+            }
+            _ => {
+                for k in 0..n {
+                    one(&mut self.data, k, &mut self.a[k], &mut self.b[k], &mut self.pre_maps[k]);
+                }
+            }
         }
     }
 }

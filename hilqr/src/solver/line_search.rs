@@ -87,27 +87,49 @@ where
     }
 
     /// Fills the candidate list of a parallel line search, in tie-break order: the step sizes
-    /// α₀·fⁱ (largest first), then α = 0, then the reference.
-    pub(super) fn build_candidates(&mut self) {
+    /// α₀·fⁱ for i in `steps` (largest first), then (with `extras`) α = 0 and the reference.
+    pub(super) fn build_candidates(&mut self, steps: std::ops::Range<usize>, extras: bool) {
         let ls = self.settings.line_search;
         self.candidates.clear();
+        // α by repeated multiplication, exactly as serial backtracking forms it.
         let mut alpha = ls.alpha_init;
-        for _ in 0..ls.max_tries {
-            self.candidates.push(Candidate::Step(alpha));
+        for i in 0..steps.end {
+            if i >= steps.start {
+                self.candidates.push(Candidate::Step(alpha));
+            }
             alpha *= ls.alpha_factor;
         }
-        if ls.include_zero_step {
+        if extras && ls.include_zero_step {
             self.candidates.push(Candidate::Step(0.0));
         }
-        if ls.include_reference && self.reference_candidate.enabled {
+        if extras && ls.include_reference && self.reference_candidate.enabled {
             self.candidates.push(Candidate::Reference);
         }
     }
 
-    /// One parallel batch through [`BatchRollout::rollout_batch`], then the selection.
+    /// One parallel batch through [`BatchRollout::rollout_batch`], then the selection. With
+    /// `first_batch` set, the first batch holds only the largest step sizes (with α = 0 and the
+    /// reference); the smaller ones are rolled out only when it accepts nothing.
     pub(super) fn line_search_parallel(&mut self, red: &ExpectedReduction) -> LineSearchOutcome {
         let ls = self.settings.line_search;
-        self.build_candidates();
+        let staged = ls.first_batch > 0 && ls.first_batch < ls.max_tries;
+        let first = if staged { ls.first_batch } else { ls.max_tries };
+        self.build_candidates(0..first, true);
+        if let Some(outcome) = self.roll_out_and_select(red) {
+            return outcome;
+        }
+        if staged {
+            self.build_candidates(first..ls.max_tries, false);
+            if let Some(outcome) = self.roll_out_and_select(red) {
+                return outcome;
+            }
+        }
+        LineSearchOutcome::Rejected
+    }
+
+    /// Rolls out `self.candidates` and returns the winner, if any candidate is accepted.
+    fn roll_out_and_select(&mut self, red: &ExpectedReduction) -> Option<LineSearchOutcome> {
+        let ls = self.settings.line_search;
         self.ensure_slots(self.candidates.len());
         self.rollout_candidates();
         let mut best: Option<(usize, f64)> = None;
@@ -128,10 +150,7 @@ where
                 }
             }
         }
-        match best {
-            Some((slot, _)) => LineSearchOutcome::Accepted { slot, candidate: self.candidates[slot] },
-            None => LineSearchOutcome::Rejected,
-        }
+        best.map(|(slot, _)| LineSearchOutcome::Accepted { slot, candidate: self.candidates[slot] })
     }
 
     /// The candidates of the last parallel line search or warm start, in order.

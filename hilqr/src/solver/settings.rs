@@ -86,6 +86,12 @@ pub struct LineSearchSettings {
     /// Parallel mode: add the MPC reference with its precomputed gains when the solver has one
     /// ([`crate::Solver::reference_candidate_mut`]). Default true.
     pub include_reference: bool,
+    /// Parallel mode: when in 1..`max_tries`, the first batch rolls out only this many step
+    /// sizes (largest first, with α = 0 and the reference), the rest only when it accepts
+    /// nothing. 0 (default): one batch of everything (the paper's IV-B). The winner can differ
+    /// from the one-batch search (a smaller α that would have scored better is not tried when a
+    /// larger one is accepted); the result still does not depend on the thread count.
+    pub first_batch: usize,
 }
 
 impl Default for LineSearchSettings {
@@ -99,6 +105,7 @@ impl Default for LineSearchSettings {
             selection: LineSearchSelection::BestAccepted,
             include_zero_step: true,
             include_reference: true,
+            first_batch: 0,
         }
     }
 }
