@@ -55,6 +55,13 @@ struct Args {
     prefix: String,
     #[arg(long, default_value = "", hide = true)]
     socket: String,
+    /// Instead of the full table: where the Trajectory polling latency goes (pinned polling only;
+    /// variants with a store fence before the stamp, without the subscriber's validate()).
+    #[arg(long)]
+    probe: bool,
+    /// Subscriber: do not read the payload (no validate()).
+    #[arg(long, hide = true)]
+    no_validate: bool,
 }
 
 fn percentile(sorted: &[f64], p: f64) -> f64 {
@@ -69,24 +76,35 @@ struct Measured {
     received: usize,
     lost: u64,
     validate_p50: f64,
+    /// Subscriber's minor page faults per measured sample.
+    faults_per_sample: f64,
+    /// Publisher: header stamp → `publish_with` returned (send + notify), p50, µs.
+    send_p50: f64,
+}
+
+fn minor_faults() -> u64 {
+    // SAFETY: getrusage writes into the struct we own.
+    let mut ru: libc::rusage = unsafe { std::mem::zeroed() };
+    unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut ru) };
+    ru.ru_minflt as u64
 }
 
 fn summarise(mut lat_us: Vec<f64>, lost: u64) -> Measured {
     robot::stats::sort(&mut lat_us);
-    Measured { p50: percentile(&lat_us, 0.5), p99: percentile(&lat_us, 0.99), max: *lat_us.last().unwrap_or(&f64::NAN), received: lat_us.len(), lost, validate_p50: f64::NAN }
+    Measured { p50: percentile(&lat_us, 0.5), p99: percentile(&lat_us, 0.99), max: *lat_us.last().unwrap_or(&f64::NAN), received: lat_us.len(), lost, validate_p50: f64::NAN, ..Default::default() }
 }
 
 fn print_measured(m: &Measured) {
-    println!("{} {} {} {} {} {}", m.p50, m.p99, m.max, m.received, m.lost, m.validate_p50);
+    println!("{} {} {} {} {} {} {}", m.p50, m.p99, m.max, m.received, m.lost, m.validate_p50, m.faults_per_sample);
 }
 
 fn parse_measured(out: &str) -> Measured {
     let line = out.lines().last().unwrap_or("");
     let f: Vec<f64> = line.split_whitespace().filter_map(|t| t.parse().ok()).collect();
-    if f.len() != 6 {
-        return Measured { p50: f64::NAN, p99: f64::NAN, max: f64::NAN, received: 0, lost: u64::MAX, validate_p50: f64::NAN };
+    if f.len() != 7 {
+        return Measured { p50: f64::NAN, p99: f64::NAN, max: f64::NAN, received: 0, lost: u64::MAX, validate_p50: f64::NAN, ..Default::default() };
     }
-    Measured { p50: f[0], p99: f[1], max: f[2], received: f[3] as usize, lost: f[4] as u64, validate_p50: f[5] }
+    Measured { p50: f[0], p99: f[1], max: f[2], received: f[3] as usize, lost: f[4] as u64, validate_p50: f[5], faults_per_sample: f[6], send_p50: f64::NAN }
 }
 
 /// Subscriber side: receive `warmup + count` samples (or give up after 2 s of silence).
@@ -103,6 +121,7 @@ fn run_sub<T: Topic>(a: &Args) {
     let mut validate_us = Vec::with_capacity(a.count);
     let mut last_rx = monotonic_ns();
     let mut last_seq = None;
+    let mut faults_at_warmup = None;
     loop {
         if !a.poll {
             let _ = sub.wait(Duration::from_millis(100));
@@ -110,8 +129,11 @@ fn run_sub<T: Topic>(a: &Args) {
         while let Some(s) = sub.receive_unvalidated().expect("receive") {
             let now = monotonic_ns();
             let h = *Topic::header(s.payload());
+            if h.seq + 1 == a.warmup as u64 {
+                faults_at_warmup = Some(minor_faults());
+            }
             // What a controller pays on top of the transport: validate() of the whole payload.
-            let valid = s.payload().validate().is_ok();
+            let valid = a.no_validate || s.payload().validate().is_ok();
             let validated = monotonic_ns();
             if h.seq >= a.warmup as u64 && valid {
                 lat.push((now - h.stamp_ns) as f64 / 1e3);
@@ -126,13 +148,23 @@ fn run_sub<T: Topic>(a: &Args) {
     }
     let lost = sub.stats().lost + total.saturating_sub(last_seq.map_or(0, |s| s + 1));
     robot::stats::sort(&mut validate_us);
+    let measured = lat.len().max(1) as f64;
     let mut m = summarise(lat, lost);
-    m.validate_p50 = percentile(&validate_us, 0.5);
+    m.validate_p50 = if a.no_validate { f64::NAN } else { percentile(&validate_us, 0.5) };
+    m.faults_per_sample = faults_at_warmup.map_or(f64::NAN, |f0| (minor_faults() - f0) as f64 / measured);
     print_measured(&m);
 }
 
 /// Publisher side: pace `warmup + count` samples; the subscriber child is already listening.
 fn run_pub<T: Topic>(a: &Args, prefix: &str, poll: bool, payload: Payload, make_valid: fn(&mut T)) -> Measured {
+    run_pub_with(a, prefix, poll, payload, make_valid, false, false)
+}
+
+/// [`run_pub`] with the probe's variants: `fence` issues a full memory fence at the end of the
+/// fill, so the header stamp is taken only once every payload store has drained from the store
+/// buffer (x86 makes stores visible in order: the send's queue entry cannot overtake them);
+/// `no_validate` tells the subscriber not to read the payload.
+fn run_pub_with<T: Topic>(a: &Args, prefix: &str, poll: bool, payload: Payload, make_valid: fn(&mut T), fence: bool, no_validate: bool) -> Measured {
     let exe = std::env::current_exe().expect("exe");
     let payload_arg = match payload {
         Payload::LowState => "low-state",
@@ -145,6 +177,9 @@ fn run_pub<T: Topic>(a: &Args, prefix: &str, poll: bool, payload: Payload, make_
     if poll {
         args.push("--poll");
     }
+    if no_validate {
+        args.push("--no-validate");
+    }
     let mut child = Command::new(&exe).args(&args).env("IOX2_LOG_LEVEL", "Error").stdout(Stdio::piped()).spawn().expect("spawn");
     let mut out = child.stdout.take().expect("stdout");
     let mut ready = [0u8; 6];
@@ -156,20 +191,30 @@ fn run_pub<T: Topic>(a: &Args, prefix: &str, poll: bool, payload: Payload, make_
     let mut publisher = bus.publisher::<T>().expect("publisher");
     std::thread::sleep(Duration::from_millis(100));
     let mut timer = PeriodicTimer::new((1e9 / a.rate_hz) as u64);
+    let mut send_us = Vec::with_capacity(a.count);
     for i in 0..a.warmup + a.count {
         timer.wait();
-        publisher
+        let h = publisher
             .publish_with(|p| {
                 // Write a valid payload (the subscriber validates it); the header is stamped after.
                 make_valid(p);
                 p.header_mut().seq = i as u64;
+                if fence {
+                    std::sync::atomic::fence(std::sync::atomic::Ordering::SeqCst);
+                }
             })
             .expect("publish");
+        if i >= a.warmup {
+            send_us.push((monotonic_ns() - h.stamp_ns) as f64 / 1e3);
+        }
     }
     let mut text = String::new();
     out.read_to_string(&mut text).ok();
     let _ = child.wait();
-    parse_measured(&text)
+    let mut m = parse_measured(&text);
+    robot::stats::sort(&mut send_us);
+    m.send_p50 = percentile(&send_us, 0.5);
+    m
 }
 
 fn valid_low_state(s: &mut LowState) {
@@ -249,6 +294,9 @@ fn main() {
         (Role::Main, _) => {}
     }
     let base = format!("hq_lat_{}", std::process::id());
+    if a.probe {
+        return probe(&a, &base);
+    }
     let ls_event = run_pub::<LowState>(&a, &format!("{base}_a"), false, Payload::LowState, valid_low_state);
     let tr_event = run_pub::<Trajectory>(&a, &format!("{base}_b"), false, Payload::Trajectory, valid_trajectory);
     let ls_poll = run_pub::<LowState>(&a, &format!("{base}_c"), true, Payload::LowState, valid_low_state);
@@ -297,5 +345,37 @@ fn main() {
         ];
         let body: Vec<String> = fields.iter().map(|(k, v)| format!("\"{k}\":{}", json_num(*v))).collect();
         println!("{{{},\"lost\":{lost},\"samples\":{},\"loadavg_1m\":\"{load1}\"}}", body.join(","), a.count);
+    }
+}
+
+/// Where the Trajectory's polled latency goes: the same pinned-polling measurement with one
+/// factor changed at a time.
+fn probe(a: &Args, base: &str) {
+    // Interleaved, LowState first and last, so a drift of the machine's state shows.
+    let ls = run_pub_with::<LowState>(a, &format!("{base}_p0"), true, Payload::LowState, valid_low_state, false, false);
+    let tr = run_pub_with::<Trajectory>(a, &format!("{base}_p1"), true, Payload::Trajectory, valid_trajectory, false, false);
+    let ls_f = run_pub_with::<LowState>(a, &format!("{base}_p4"), true, Payload::LowState, valid_low_state, true, false);
+    let tr_nv = run_pub_with::<Trajectory>(a, &format!("{base}_p2"), true, Payload::Trajectory, valid_trajectory, false, true);
+    let tr_f = run_pub_with::<Trajectory>(a, &format!("{base}_p3"), true, Payload::Trajectory, valid_trajectory, true, false);
+    let ls_end = run_pub_with::<LowState>(a, &format!("{base}_p5"), true, Payload::LowState, valid_low_state, false, false);
+    let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
+    println!("probe: pinned polling, {} samples at {} Hz (µs; load {})", a.count, a.rate_hz, load.split_whitespace().next().unwrap_or("?"));
+    println!("{:<44} {:>7} {:>7} {:>9} {:>11} {:>12}", "variant", "p50", "p99", "send p50", "faults/smp", "validate p50");
+    for (name, m) in [
+        ("LowState", &ls),
+        ("Trajectory", &tr),
+        ("Trajectory, subscriber does not validate", &tr_nv),
+        ("Trajectory, fence before the stamp", &tr_f),
+        ("LowState, fence before the stamp", &ls_f),
+        ("LowState again (last)", &ls_end),
+    ] {
+        println!("{name:<44} {:>7.2} {:>7.2} {:>9.2} {:>11.3} {:>12.2}", m.p50, m.p99, m.send_p50, m.faults_per_sample, m.validate_p50);
+    }
+    if a.json {
+        let f = |m: &Measured| format!("{{\"p50_us\":{},\"p99_us\":{},\"send_p50_us\":{},\"faults_per_sample\":{}}}", json_num(m.p50), json_num(m.p99), json_num(m.send_p50), json_num(m.faults_per_sample));
+        println!(
+            "{{\"lowstate\":{},\"trajectory\":{},\"trajectory_no_validate\":{},\"trajectory_fence\":{},\"lowstate_fence\":{},\"lowstate_last\":{}}}",
+            f(&ls), f(&tr), f(&tr_nv), f(&tr_f), f(&ls_f), f(&ls_end)
+        );
     }
 }

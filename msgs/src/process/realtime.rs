@@ -20,10 +20,7 @@ pub struct RealtimeSettings {
 pub fn apply_realtime(s: &RealtimeSettings) -> usize {
     let mut refused = 0;
     if let Some(cpu) = s.cpu {
-        let ok = core_affinity::get_core_ids()
-            .and_then(|ids| ids.into_iter().find(|c| c.id == cpu))
-            .map(core_affinity::set_for_current)
-            .unwrap_or(false);
+        let ok = pin_current_thread(cpu);
         if ok {
             info!(cpu, "pinned to core");
         } else {
@@ -65,6 +62,40 @@ pub fn apply_realtime(s: &RealtimeSettings) -> usize {
 }
 
 /// Whether `cpu` is listed in /sys/devices/system/cpu/isolated.
+/// Pin the calling thread to `cpu`, any online CPU of the machine.
+///
+/// Not `core_affinity::get_core_ids()`: that lists the CPUs of the *current* affinity mask, which a
+/// child inherits from a pinned parent — a subscriber started by a publisher pinned to core 0 could
+/// then never pin itself to core 1, and silently shared core 0 with its publisher (measured: polled
+/// latency 3.5 µs instead of 0.6 µs, see docs/ipc_latency.md).
+fn pin_current_thread(cpu: usize) -> bool {
+    // SAFETY: sysconf has no preconditions.
+    let online = unsafe { libc::sysconf(libc::_SC_NPROCESSORS_CONF) };
+    if online <= 0 || cpu >= online as usize || cpu >= libc::CPU_SETSIZE as usize {
+        return false;
+    }
+    // SAFETY: a zeroed cpu_set_t is the empty set; CPU_SET with cpu < CPU_SETSIZE stays in bounds;
+    // sched_setaffinity(0, ...) applies to the calling thread and only reads the set.
+    unsafe {
+        let mut set: libc::cpu_set_t = std::mem::zeroed();
+        libc::CPU_SET(cpu, &mut set);
+        libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set) == 0
+    }
+}
+
+/// CPUs the calling thread may run on.
+#[cfg(test)]
+fn current_affinity() -> Vec<usize> {
+    // SAFETY: sched_getaffinity fills the set we own; CPU_ISSET reads within CPU_SETSIZE.
+    unsafe {
+        let mut set: libc::cpu_set_t = std::mem::zeroed();
+        if libc::sched_getaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &mut set) != 0 {
+            return Vec::new();
+        }
+        (0..libc::CPU_SETSIZE as usize).filter(|&c| libc::CPU_ISSET(c, &set)).collect()
+    }
+}
+
 fn core_is_isolated(cpu: Option<usize>) -> bool {
     let Some(cpu) = cpu else { return false };
     let Ok(text) = std::fs::read_to_string("/sys/devices/system/cpu/isolated") else { return false };
@@ -94,6 +125,24 @@ mod tests {
     fn cpu_lists_parse_ranges_and_singles() {
         assert_eq!(parse_cpu_list("1,3-5"), vec![1, 3, 4, 5]);
         assert_eq!(parse_cpu_list(""), Vec::<usize>::new());
+    }
+
+    #[test]
+    fn a_thread_pinned_to_one_core_can_pin_itself_to_another() {
+        // What a process started by a pinned parent does (it inherits the parent's mask).
+        let cpus = unsafe { libc::sysconf(libc::_SC_NPROCESSORS_CONF) } as usize;
+        if cpus < 2 {
+            eprintln!("skipped: one CPU");
+            return;
+        }
+        std::thread::spawn(|| {
+            assert_eq!(apply_realtime(&RealtimeSettings { cpu: Some(0), ..Default::default() }), 0);
+            assert_eq!(current_affinity(), vec![0]);
+            assert_eq!(apply_realtime(&RealtimeSettings { cpu: Some(1), ..Default::default() }), 0, "re-pinning to core 1 refused");
+            assert_eq!(current_affinity(), vec![1]);
+        })
+        .join()
+        .unwrap();
     }
 
     #[test]
