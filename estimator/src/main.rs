@@ -82,7 +82,15 @@ fn run(prefix: &str, cfg: &EstimatorConfig, poll: bool) -> Result<(), Box<dyn st
             });
             // A receive error counts as no input: after `stale-timeout-ms` the output is flagged
             // stale-input (the tracker damps) until receiving works again.
-            let Some(Some(ls)) = faults.check("receive LowState", "treated as no input", sample) else { break };
+            let ls = match faults.check("receive LowState", "treated as no input", sample) {
+                Some(Some(ls)) => ls,
+                Some(None) => break,
+                None => {
+                    // Back off: the wake-up event stays pending, so retrying at once would spin.
+                    std::thread::sleep(Duration::from_millis(1));
+                    break;
+                }
+            };
             let woke = monotonic_ns();
             lateness.record(woke.saturating_sub(ls.header.stamp_ns) as f64 / 1e3);
             let _ = faults.check("publish EstimatedState", "estimate dropped", output.publish_with(|out| est.update(&ls, out)));
@@ -109,11 +117,14 @@ fn run(prefix: &str, cfg: &EstimatorConfig, poll: bool) -> Result<(), Box<dyn st
                 last_predict = Instant::now();
             }
             let dt = last_predict.elapsed().as_secs_f64();
-            if dt >= predict_period.as_secs_f64() && est.has_input() {
-                let r = output.publish_with(|out| {
-                    est.predict_only(dt, out);
-                });
-                let _ = faults.check("publish EstimatedState", "prediction dropped", r);
+            if dt >= predict_period.as_secs_f64() {
+                if est.has_input() {
+                    let r = output.publish_with(|out| {
+                        est.predict_only(dt, out);
+                    });
+                    let _ = faults.check("publish EstimatedState", "prediction dropped", r);
+                }
+                // Also without an input yet: this paces the stale loop's sleep (it spun before).
                 last_predict = Instant::now();
             }
         }

@@ -226,7 +226,12 @@ fn run(prefix: &str, cfg: &TrackerConfig, poll: bool, ground_truth: bool) -> Res
                 warn!(error = %e, suppressed = n, "rejected EstimatedState");
             }
         });
-        let Some(est) = faults.check("receive EstimatedState", "treated as no estimate", newest_est).flatten() else {
+        let newest_est = faults.check("receive EstimatedState", "treated as no estimate", newest_est);
+        if newest_est.is_none() {
+            // Back off: the wake-up event stays pending, so retrying at once would spin.
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        let Some(est) = newest_est.flatten() else {
             if last_est_wall.elapsed() > est_timeout {
                 if !silent_logged {
                     warn!(silence_ms = last_est_wall.elapsed().as_secs_f64() * 1e3, "estimator silent: damping");
