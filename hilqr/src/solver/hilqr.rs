@@ -426,6 +426,7 @@ where
                             elapsed: start.elapsed(),
                             trajectory: &self.reference.traj,
                             gains: &self.gains,
+                            rollout: &self.reference,
                         });
                     }
                 }

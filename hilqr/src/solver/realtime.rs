@@ -8,7 +8,7 @@
 //! [`crate::mpc::ReplanTrigger`]) — never merely because a new state sample arrived: samples
 //! come every 1-2 ms, far faster than a solve.
 
-use crate::rollout::Candidate;
+use crate::rollout::{Candidate, RolloutBuffer};
 use crate::solver::backward::Gains;
 use crate::trajectory::Trajectory;
 use std::sync::atomic::{AtomicU8, Ordering};
@@ -89,6 +89,10 @@ pub struct ImprovedIterate<'a, M, const NX: usize, const NDX: usize, const NU: u
     pub trajectory: &'a Trajectory<M, NX, NU>,
     /// The feedback gains of the backward pass that produced it (K_k for tracking it).
     pub gains: &'a Gains<NDX, NU>,
+    /// The iterate as the rollout engine returned it: per knot the mean contact forces and the
+    /// knot whose gains its policy applied (`gains.K[rollout.gain_knots[k]]` is what the
+    /// rollout used at knot k; it differs from K_k where an extension was followed, III-D).
+    pub rollout: &'a RolloutBuffer<M, NX, NU>,
 }
 
 /// The per-iterate hook: called on the solver's thread, so it should be quick (copy into a
