@@ -232,7 +232,13 @@ fn main() {
         .map(|(n, _)| *n)
         .zip(samples.into_iter().map(median))
         .collect();
-    // Pinocchio 4.0 native (g++ -O3 -march=native) on this kind of machine (shared/reference/dynamics.md).
+    // RECORDED figures, not measured by this bench: Pinocchio 4.0.0 native (g++ -O3 -march=native)
+    // on the A1 URDF of example-robot-data 5.0.0, 1000 random states, medians in a quiet phase, on a
+    // 2-core x86-64 VM of the project's kind — from the project's reference notes
+    // (shared/reference/dynamics.md, gathered before this crate was written, 2026-12-12 at the
+    // latest; exact date not recorded). Ratios against them are across runs and machines of one
+    // kind, ±20-30 %: only the "pin python" column (--pinocchio) is measured in this run.
+    const NATIVE_PROVENANCE: &str = "Pinocchio 4.0.0 native figures are RECORDED constants (g++ -O3 -march=native, example-robot-data 5.0.0 A1, 2-core x86-64 VM of this kind, recorded by 2026-12-12; shared/reference/dynamics.md), not measured in this run";
     let native = [
         ("rnea_us", 1.97),
         ("crba_us", 0.94),
@@ -245,9 +251,10 @@ fn main() {
         "dynamics bench: A1 nq {} nv {}, {} runs x {} calls, median of run means",
         model.nq, model.nv, runs, calls
     );
+    println!("note: {NATIVE_PROVENANCE}; \"pin python\" is measured in this run when --pinocchio is given");
     println!(
         "{:<26}{:>10}{:>16}{:>16}",
-        "algorithm", "us/call", "pin native", "pin python"
+        "algorithm", "us/call", "pin native*", "pin python"
     );
     let mut obj = serde_json::Map::new();
     for (name, t) in &medians {
@@ -288,6 +295,7 @@ fn main() {
             );
         }
     }
+    obj.insert("native_figures".into(), serde_json::json!(NATIVE_PROVENANCE));
     obj.insert("calls".into(), serde_json::json!(calls));
     obj.insert("runs".into(), serde_json::json!(runs));
     if json {
