@@ -6,25 +6,19 @@
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
+use process_tests::ChildGuard;
+
 use msgs::{Bus, EstimatedState, HEALTH_STALE_INPUT};
 
 const ESTIMATOR: &str = env!("CARGO_BIN_EXE_estimator");
 const FEEDER: &str = env!("CARGO_BIN_EXE_estimator_test_feeder");
-
-struct Kill(std::process::Child);
-impl Drop for Kill {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
 
 #[test]
 fn receive_errors_flag_the_output_stale_and_the_estimator_never_exits() {
     let prefix = format!("hqt_estfault_{}", std::process::id());
     // Receive calls 1200..1500 fail (about 300 are spent polling before the input starts): a burst while the input's notifications are pending, then one
     // call per 2 ms prediction once stale — an outage of a few hundred ms.
-    let mut est = Kill(
+    let mut est = ChildGuard::adopt(
         Command::new(ESTIMATOR)
             .args(["--prefix", &prefix])
             .env("IOX2_LOG_LEVEL", "Error")
@@ -37,7 +31,7 @@ fn receive_errors_flag_the_output_stale_and_the_estimator_never_exits() {
     let bus = Bus::new(&prefix, "estfault_test").unwrap();
     let mut out = bus.subscriber::<EstimatedState>(64).unwrap();
     std::thread::sleep(Duration::from_millis(300));
-    let mut feeder = Kill(Command::new(FEEDER).args(["--prefix", &prefix, "--count", "3000"]).env("IOX2_LOG_LEVEL", "Error").stdout(Stdio::null()).spawn().unwrap());
+    let mut feeder = ChildGuard::adopt(Command::new(FEEDER).args(["--prefix", &prefix, "--count", "3000"]).env("IOX2_LOG_LEVEL", "Error").stdout(Stdio::null()).spawn().unwrap());
     let mut phases: Vec<bool> = Vec::new();
     let (mut stale, mut n) = (0, 0);
     let start = Instant::now();
@@ -51,19 +45,17 @@ fn receive_errors_flag_the_output_stale_and_the_estimator_never_exits() {
                 phases.push(st);
             }
         }
-        if feeder.0.try_wait().unwrap().is_some() {
+        if feeder.try_wait().is_some() {
             break;
         }
     }
-    assert!(est.0.try_wait().unwrap().is_none(), "the estimator exited on an injected bus error");
+    assert!(est.try_wait().is_none(), "the estimator exited on an injected bus error");
     assert_eq!(phases, vec![false, true, false], "fresh, stale while receiving fails, fresh again ({stale} stale of {n})");
     assert!(stale >= 10, "{stale} stale predictions");
 
-    // SAFETY: signalling our own child.
-    unsafe { libc::kill(est.0.id() as i32, libc::SIGTERM) };
-    let child = std::mem::replace(&mut est.0, Command::new("true").spawn().unwrap());
-    let o = child.wait_with_output().unwrap();
-    assert!(o.status.success(), "exit status; stderr:\n{}", String::from_utf8_lossy(&o.stderr));
+    est.signal(libc::SIGTERM);
+    let o = est.output(Duration::from_secs(10));
+    assert!(o.success(), "exit status; stderr:\n{}", String::from_utf8_lossy(&o.stderr));
     let stdout = String::from_utf8_lossy(&o.stdout);
     let summary = stdout.lines().rev().find(|l| l.starts_with("HILQR_SUMMARY")).expect("summary");
     let v: serde_json::Value = serde_json::from_str(summary.trim_start_matches("HILQR_SUMMARY ")).unwrap();

@@ -6,25 +6,19 @@
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
+use process_tests::ChildGuard;
+
 use msgs::{Bus, EstimatedState, HEALTH_TIME_RESET};
 
 const ESTIMATOR: &str = env!("CARGO_BIN_EXE_estimator");
 const FEEDER: &str = env!("CARGO_BIN_EXE_estimator_test_feeder");
-
-struct Kill(std::process::Child);
-impl Drop for Kill {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
 
 const FAR_NS: u64 = 1_000_000_000_000_000_000;
 
 #[test]
 fn a_far_future_sample_and_a_clock_reset_are_survived_flagged_and_counted() {
     let prefix = format!("hqt_estjump_{}", std::process::id());
-    let mut est = Kill(Command::new(ESTIMATOR).args(["--prefix", &prefix]).env("IOX2_LOG_LEVEL", "Error").stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap());
+    let est = ChildGuard::adopt(Command::new(ESTIMATOR).args(["--prefix", &prefix]).env("IOX2_LOG_LEVEL", "Error").stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap());
     let bus = Bus::new(&prefix, "estjump_test").unwrap();
     let mut out = bus.subscriber::<EstimatedState>(64).unwrap();
     std::thread::sleep(Duration::from_millis(300));
@@ -35,7 +29,7 @@ fn a_far_future_sample_and_a_clock_reset_are_survived_flagged_and_counted() {
         .stdout(Stdio::piped())
         .spawn()
         .unwrap();
-    let mut feeder = Kill(feeder);
+    let mut feeder = ChildGuard::adopt(feeder);
     // (robot time, flagged) of every estimate.
     let mut seen: Vec<(u64, bool, f64)> = Vec::new();
     let start = Instant::now();
@@ -44,7 +38,7 @@ fn a_far_future_sample_and_a_clock_reset_are_survived_flagged_and_counted() {
         while let Some(s) = out.receive().unwrap() {
             seen.push((s.robot_time_ns, s.has_health(HEALTH_TIME_RESET), s.base_position[2]));
         }
-        if feeder.0.try_wait().unwrap().is_some() && start.elapsed() > Duration::from_millis(200) {
+        if feeder.try_wait().is_some() && start.elapsed() > Duration::from_millis(200) {
             std::thread::sleep(Duration::from_millis(100));
             while let Some(s) = out.receive().unwrap() {
                 seen.push((s.robot_time_ns, s.has_health(HEALTH_TIME_RESET), s.base_position[2]));
@@ -72,10 +66,8 @@ fn a_far_future_sample_and_a_clock_reset_are_survived_flagged_and_counted() {
     assert!(h > 0.2 && h < 0.35, "height after the jumps {h}");
 
     // SIGTERM: the exit summary counts both jumps.
-    // SAFETY: signalling our own child.
-    unsafe { libc::kill(est.0.id() as i32, libc::SIGTERM) };
-    let child = std::mem::replace(&mut est.0, Command::new("true").spawn().unwrap());
-    let o = child.wait_with_output().unwrap();
+    est.signal(libc::SIGTERM);
+    let o = est.output(Duration::from_secs(10));
     let stdout = String::from_utf8_lossy(&o.stdout);
     let summary = stdout.lines().rev().find(|l| l.starts_with("HILQR_SUMMARY")).unwrap_or_else(|| panic!("no summary; stderr:\n{}", String::from_utf8_lossy(&o.stderr)));
     let v: serde_json::Value = serde_json::from_str(summary.trim_start_matches("HILQR_SUMMARY ")).unwrap();

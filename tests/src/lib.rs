@@ -52,6 +52,11 @@ impl ChildGuard {
         Self { child: Some(child), reaped: false }
     }
 
+    /// Guard a child spawned elsewhere (its environment and pipes as configured there).
+    pub fn adopt(child: Child) -> Self {
+        Self { child: Some(child), reaped: false }
+    }
+
     /// Process id (`None` once the guard has let go of the child).
     pub fn pid(&self) -> Option<u32> {
         self.child.as_ref().map(|c| c.id())

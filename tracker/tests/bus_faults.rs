@@ -6,18 +6,12 @@
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
+use process_tests::ChildGuard;
+
 use msgs::process::PeriodicTimer;
 use msgs::{Bus, EstimatedState, LowCmd};
 
 const TRACKER: &str = env!("CARGO_BIN_EXE_tracker");
-
-struct Kill(std::process::Child);
-impl Drop for Kill {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
 
 /// (tick index, damping?) of every LowCmd received while feeding `n` standing estimates at 1 kHz.
 fn feed_and_watch(prefix: &str, n: u64) -> Vec<(u64, bool)> {
@@ -52,7 +46,7 @@ fn operator_channel_errors_damp_estimate_errors_damp_and_the_tracker_never_exits
     let prefix = format!("hqt_trkfault_{}", std::process::id());
     // Calls of receive OperatorCommand 1500..2000 and of receive EstimatedState 3000..3300 fail
     // (about one call per tick each once estimates flow).
-    let mut trk = Kill(
+    let mut trk = ChildGuard::adopt(
         Command::new(TRACKER)
             .args(["--prefix", &prefix])
             .env("IOX2_LOG_LEVEL", "Error")
@@ -72,7 +66,7 @@ fn operator_channel_errors_damp_estimate_errors_damp_and_the_tracker_never_exits
     };
     assert!(!seen.is_empty(), "tracker never answered");
     let seen = feed_and_watch(&prefix, 5000);
-    assert!(trk.0.try_wait().unwrap().is_none(), "the tracker exited on an injected bus error");
+    assert!(trk.try_wait().is_none(), "the tracker exited on an injected bus error");
     let damped = |from: u64, to: u64| seen.iter().filter(|s| s.0 >= from && s.0 < to).map(|s| s.1).collect::<Vec<_>>();
     // Ticks are counted from the tracker's first call; allow a few hundred ticks of slack either way.
     let before = damped(0, 1000);
@@ -83,11 +77,9 @@ fn operator_channel_errors_damp_estimate_errors_damp_and_the_tracker_never_exits
     assert!(tail.len() > 300 && tail.iter().all(|d| !d), "standing again after the faults");
 
     // SIGTERM: a clean exit whose summary counts the 800 errors.
-    // SAFETY: signalling our own child.
-    unsafe { libc::kill(trk.0.id() as i32, libc::SIGTERM) };
-    let child = std::mem::replace(&mut trk.0, Command::new("true").spawn().unwrap());
-    let o = child.wait_with_output().unwrap();
-    assert!(o.status.success(), "exit status; stderr:\n{}", String::from_utf8_lossy(&o.stderr));
+    trk.signal(libc::SIGTERM);
+    let o = trk.output(Duration::from_secs(10));
+    assert!(o.success(), "exit status; stderr:\n{}", String::from_utf8_lossy(&o.stderr));
     let stdout = String::from_utf8_lossy(&o.stdout);
     let summary = stdout.lines().rev().find(|l| l.starts_with("HILQR_SUMMARY")).expect("summary");
     let v: serde_json::Value = serde_json::from_str(summary.trim_start_matches("HILQR_SUMMARY ")).unwrap();
