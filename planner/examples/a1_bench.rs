@@ -2,8 +2,9 @@
 //! rollouts and scoring, in two settings, and the per-iteration wall time of real solves.
 //!
 //! - `paper`: 1 ms substeps, one parallel batch of 12 step sizes + α = 0 + the reference (IV-B);
-//! - `fast`: 5 ms substeps (the one-knot prediction error is the same as at 1 ms,
-//!   `examples/step_choice.rs`), a first batch of 4 step sizes + the reference and the other 8
+//! - `fast`: 2 ms substeps (one-knot prediction as good as at 1 ms, and a 0.5 s closed loop
+//!   from 0.3 m/s within 0.8 % of the 1 ms plant; 5 ms drifts 3 %, and after a 1 m/s start both
+//!   diverge — `examples/step_choice.rs`), a first batch of 4 step sizes + the reference and the other 8
 //!   only when it rejects, no α = 0, linearisation parallel over knots.
 //!
 //! The iterate timed is the one a 1 m/s lateral start reaches after 4 iterations (it has
@@ -61,7 +62,7 @@ fn paper() -> ProblemSettings {
 }
 
 fn fast() -> ProblemSettings {
-    ProblemSettings { substeps: 2, max_iterations: 4, step_sizes: 12, ..ProblemSettings::default() }
+    ProblemSettings { substeps: 5, max_iterations: 4, step_sizes: 12, ..ProblemSettings::default() }
 }
 
 fn fast_solver_settings(s: &mut SolverSettings) {

@@ -54,7 +54,30 @@ fn main() {
             rows.push(serde_json::json!({ "step": format!("{kind:?}"), "event_placement": format!("{placement:?}"), "substep_ms": 10 / substeps, "cases": cells }));
         }
     }
+    // Substep size over a whole horizon: the target's gain schedule in closed loop from a
+    // lateral start, 50 knots, at 2 and 5 ms substeps against the 1 ms plant.
+    a1.settings.step = StepModel::ProjectedTrapezoid;
+    let mut horizon = Vec::new();
+    for vy in [0.3, 1.0] {
+        let run = |substeps: usize| {
+            let settings = planner::ProblemSettings { substeps, max_iterations: 0, ..Default::default() };
+            let mut p = planner::StandProblem::new(&a1, &settings, None).expect("problem");
+            let mut x0 = p.stand.x;
+            x0[robot::NQ + 1] = vy;
+            p.solve(&x0, dynamics::StanceSet::ALL4).expect("rollout");
+            (p.solver.trajectory().clone(), p.stand.x)
+        };
+        let (plant, stand_x) = run(10);
+        let excursion = plant.xs.iter().map(|x| hilqr::HybridSystem::difference(&a1, &stand_x, x).norm()).fold(0.0, f64::max);
+        for substeps in [5usize, 2] {
+            let (t, _) = run(substeps);
+            let dev = plant.xs.iter().zip(&t.xs).map(|(a, b)| hilqr::HybridSystem::difference(&a1, a, b).norm()).fold(0.0, f64::max);
+            let same_modes = plant.modes.iter().zip(&t.modes).filter(|(a, b)| a == b).count();
+            println!("closed loop 0.5 s from {vy} m/s: {} ms substeps deviate from 1 ms by {dev:.4} at most (excursion {excursion:.3}, ratio {:.3}); modes agree at {same_modes}/{} knots", 10 / substeps, dev / excursion, plant.modes.len());
+            horizon.push(serde_json::json!({ "lateral_velocity": vy, "substep_ms": 10 / substeps, "max_deviation": dev, "excursion": excursion, "modes_agree": same_modes, "knots": plant.modes.len() }));
+        }
+    }
     if args.json {
-        println!("{}", serde_json::json!({ "knot_dt_s": 0.01, "perturbations": 8, "rows": rows }));
+        println!("{}", serde_json::json!({ "knot_dt_s": 0.01, "perturbations": 8, "rows": rows, "horizon": horizon }));
     }
 }
