@@ -102,7 +102,7 @@ impl Model<f64> {
             effort_limit: vec![],
             velocity_limit: vec![],
             feet: vec![],
-            gravity: Vector3::new(0.0, 0.0, -9.81),
+            gravity: Vector3::from(robot::GRAVITY_WORLD),
             dof_parent: vec![],
         };
         let mut frames: HashMap<String, LinkFrame> = HashMap::new();
