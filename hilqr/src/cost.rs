@@ -65,6 +65,29 @@ pub trait Cost<M, const NX: usize, const NDX: usize, const NU: usize> {
     ) {
         self.running_expansion(k, x, u, out)
     }
+    /// J at knot k given the rollout's mean contact forces over step k (`forces`, the engine's
+    /// `forces_per_knot` entries; empty when the engine reports none). The solver scores every
+    /// rollout through this form, so a cost on contact forces sees the forces the engine
+    /// really produced. Default: [`Cost::running_in_mode`].
+    #[allow(clippy::too_many_arguments)]
+    fn running_with_forces(&self, k: usize, x: &State<NX>, u: &Input<NU>, mode: M, transitions: usize, _forces: &[f64]) -> f64 {
+        self.running_in_mode(k, x, u, mode, transitions)
+    }
+    /// Expansion of [`Cost::running_with_forces`] along the iterate, whose forces are given.
+    /// Default: [`Cost::running_expansion_in_mode`].
+    #[allow(clippy::too_many_arguments)]
+    fn running_expansion_with_forces(
+        &self,
+        k: usize,
+        x: &State<NX>,
+        u: &Input<NU>,
+        mode: M,
+        transitions: usize,
+        _forces: &[f64],
+        out: &mut RunningExpansion<NDX, NU>,
+    ) {
+        self.running_expansion_in_mode(k, x, u, mode, transitions, out)
+    }
     /// Mode-aware terminal cost. Default: [`Cost::terminal`].
     fn terminal_in_mode(&self, x: &State<NX>, _mode: M, _transitions: usize) -> f64 {
         self.terminal(x)

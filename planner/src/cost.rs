@@ -10,8 +10,15 @@
 //! - **Soft torque barrier**: w·Σ_j max(0, |u_j| − f·τ_max)², since the rollouts clamp the net
 //!   torque at τ_max (the tracker's and the boards' limit) and the backward pass, which has no
 //!   input constraints, should not plan on torque it will not get.
+//! - **Stance forces** (planner.md R2: the stance model holds feet bilaterally and without a
+//!   friction limit, the plant does neither): per stance foot of the knot's mode,
+//!   w_n·max(0, f_min − f_z)² + w_f·Σ_{t=x,y} max(0, |f_t| − μ f_z)². The value uses the
+//!   rollout's **simulated** mean forces ([`Cost::running_with_forces`]); the expansion is
+//!   Gauss-Newton with the force Jacobians of the model's projected step
+//!   ([`crate::step::knot_forces`]) at the iterate, computed only where a term is active.
 
-use crate::system::A1;
+use crate::step::knot_forces;
+use crate::system::{A1Data, A1};
 use hilqr::cost::{Cost, RunningExpansion, StateExpansion};
 use hilqr::mpc::{HybridReference, TrackingCost, TrackingWeights};
 use hilqr::rollout::RolloutBuffer;
@@ -19,7 +26,7 @@ use dynamics::chart::State;
 use dynamics::StanceSet;
 use nalgebra::SMatrix;
 use robot::{NDX, NUM_LEGS, NUM_MOTORS, NX};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
 type Torques = nalgebra::SVector<f64, NUM_MOTORS>;
 
@@ -55,6 +62,15 @@ pub struct A1Weights {
     pub barrier_weight: f64,
     /// Torque barrier onset as a fraction f of the joint limit. Default 0.8.
     pub barrier_onset: f64,
+    /// Least normal force a stance foot should keep, N. Default 5.
+    pub min_normal_force: f64,
+    /// Weight of the normal-force deficit (1/N²). Default 0.05; 0 switches the stance-force
+    /// terms off.
+    pub normal_force_weight: f64,
+    /// Friction coefficient the plan may use (a margin below the plant's μ = 0.8). Default 0.6.
+    pub friction_coefficient: f64,
+    /// Weight of a tangential force outside the pyramid |f_x|, |f_y| ≤ μ f_z (1/N²). Default 0.05.
+    pub friction_weight: f64,
 }
 
 impl Default for A1Weights {
@@ -73,6 +89,10 @@ impl Default for A1Weights {
             grf_weighted_r: true,
             barrier_weight: 1.0,
             barrier_onset: 0.8,
+            min_normal_force: 5.0,
+            normal_force_weight: 0.05,
+            friction_coefficient: 0.6,
+            friction_weight: 0.05,
         }
     }
 }
@@ -107,6 +127,22 @@ pub struct A1Cost {
     pub weights: A1Weights,
     /// Leg (SDK) of each model joint.
     leg_of_joint: [usize; NUM_MOTORS],
+    /// Scratch for the force Jacobians (the cost is expanded on one thread; the lock is never
+    /// contended).
+    force_data: Mutex<A1Data>,
+    /// Knot interval, s.
+    dt: f64,
+}
+
+/// The active stance-force residuals of one foot: (value, ∂r/∂(f_x, f_y, f_z), weight).
+fn force_residuals(w: &A1Weights, f: &[f64]) -> [(f64, [f64; 3], f64); 3] {
+    let (fx, fy, fz) = (f[0], f[1], f[2]);
+    let mu = w.friction_coefficient;
+    [
+        ((w.min_normal_force - fz).max(0.0), [0.0, 0.0, -1.0], w.normal_force_weight),
+        ((fx.abs() - mu * fz).max(0.0), [fx.signum(), 0.0, -mu], w.friction_weight),
+        ((fy.abs() - mu * fz).max(0.0), [0.0, fy.signum(), -mu], w.friction_weight),
+    ]
 }
 
 impl A1Cost {
@@ -123,7 +159,54 @@ impl A1Cost {
             input_weights: vec![SMatrix::identity() * weights.r_max; horizon],
         };
         let leg_of_joint = std::array::from_fn(|jm| (0..NUM_MOTORS).find(|&m| a1.chart().v_index(m) == 6 + jm).map_or(0, |m| m / 3));
-        Self { tracking, weights, leg_of_joint }
+        let dt = tracking.reference.trajectory().dt;
+        Self { tracking, weights, leg_of_joint, force_data: Mutex::new(hilqr::HybridSystem::create_data(a1)), dt }
+    }
+
+    /// The stance-force penalty of a knot in `mode` with mean forces `forces` (12, world).
+    pub fn force_penalty(&self, mode: StanceSet, forces: &[f64]) -> f64 {
+        if forces.len() < 3 * NUM_LEGS {
+            return 0.0;
+        }
+        (0..NUM_LEGS)
+            .filter(|&leg| mode.contains(leg))
+            .flat_map(|leg| force_residuals(&self.weights, &forces[3 * leg..3 * leg + 3]))
+            .map(|(r, _, w)| w * r * r)
+            .sum()
+    }
+
+    /// Adds the Gauss-Newton expansion of [`A1Cost::force_penalty`] at (x, u) to `out`.
+    fn add_force_expansion(&self, mode: StanceSet, x: &State, u: &Torques, forces: &[f64], out: &mut RunningExpansion<NDX, NUM_MOTORS>) {
+        if forces.len() < 3 * NUM_LEGS || self.weights.normal_force_weight == 0.0 && self.weights.friction_weight == 0.0 {
+            return;
+        }
+        let active = (0..NUM_LEGS).any(|leg| mode.contains(leg) && force_residuals(&self.weights, &forces[3 * leg..3 * leg + 3]).iter().any(|(r, _, w)| *r > 0.0 && *w > 0.0));
+        if !active {
+            return;
+        }
+        let (mut jx, mut ju) = (SMatrix::<f64, 12, NDX>::zeros(), SMatrix::<f64, 12, NUM_MOTORS>::zeros());
+        let a1 = &self.tracking.system;
+        let ok = {
+            let mut data = self.force_data.lock().unwrap_or_else(|e| e.into_inner());
+            knot_forces(a1.model(), &mut data, mode, x, u, self.dt, Some((&mut jx, &mut ju))).is_ok()
+        };
+        if !ok || !(jx.iter().chain(ju.iter()).all(|v| v.is_finite())) {
+            return;
+        }
+        for leg in (0..NUM_LEGS).filter(|&l| mode.contains(l)) {
+            for (r, g, w) in force_residuals(&self.weights, &forces[3 * leg..3 * leg + 3]) {
+                if r <= 0.0 || w == 0.0 {
+                    continue;
+                }
+                let grad_x = jx.fixed_rows::<3>(3 * leg).transpose() * nalgebra::Vector3::from(g);
+                let grad_u = ju.fixed_rows::<3>(3 * leg).transpose() * nalgebra::Vector3::from(g);
+                out.lx += grad_x * (2.0 * w * r);
+                out.lu += grad_u * (2.0 * w * r);
+                out.lxx += grad_x * grad_x.transpose() * (2.0 * w);
+                out.luu += grad_u * grad_u.transpose() * (2.0 * w);
+                out.lux += grad_u * grad_x.transpose() * (2.0 * w);
+            }
+        }
     }
 
     /// R of one knot from its mean contact forces (12 entries, world, SDK legs), eq. 38-39.
@@ -183,6 +266,13 @@ impl Cost<StanceSet, NX, NDX, NUM_MOTORS> for A1Cost {
     }
     fn terminal_expansion_in_mode(&self, x: &State, mode: StanceSet, transitions: usize, out: &mut StateExpansion<NDX>) {
         self.tracking.terminal_expansion_in_mode(x, mode, transitions, out)
+    }
+    fn running_with_forces(&self, k: usize, x: &State, u: &Torques, mode: StanceSet, transitions: usize, forces: &[f64]) -> f64 {
+        self.running_in_mode(k, x, u, mode, transitions) + self.force_penalty(mode, forces)
+    }
+    fn running_expansion_with_forces(&self, k: usize, x: &State, u: &Torques, mode: StanceSet, transitions: usize, forces: &[f64], out: &mut RunningExpansion<NDX, NUM_MOTORS>) {
+        self.running_expansion_in_mode(k, x, u, mode, transitions, out);
+        self.add_force_expansion(mode, x, u, forces, out);
     }
     fn observe_iterate(&mut self, iterate: &RolloutBuffer<StanceSet, NX, NUM_MOTORS>) {
         if !self.weights.grf_weighted_r || iterate.forces_per_knot < 3 * NUM_LEGS {

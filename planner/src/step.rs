@@ -188,3 +188,47 @@ fn trapezoid_euler(
     }
     Ok(x_next)
 }
+
+/// Mean contact force of each foot over one step of the projected model
+/// ([`StepModel::ProjectedEuler`] / [`StepModel::ProjectedTrapezoid`]): the plastic projection's
+/// impulse over h, world frame, 3 per SDK leg (zero for feet outside `mode`); with `jac`, its
+/// Jacobians with respect to x (tangent coordinates) and u. What a cost on stance forces
+/// linearises (the simulator's own forces give its value).
+#[allow(clippy::too_many_arguments)]
+pub fn knot_forces(
+    model: &Model,
+    data: &mut A1Data,
+    mode: StanceSet,
+    x: &State,
+    u: &Torques,
+    h: f64,
+    jac: Option<(&mut SMatrix<f64, 12, NDX>, &mut SMatrix<f64, 12, NUM_MOTORS>)>,
+) -> Result<[f64; 12], DynamicsError> {
+    let mut f = [0.0; 12];
+    if mode.is_empty() {
+        if let Some((jx, ju)) = jac {
+            jx.fill(0.0);
+            ju.fill(0.0);
+        }
+        return Ok(f);
+    }
+    data.load(x, u);
+    let v_now: V18 = x.fixed_rows::<NV>(NQ).into_owned();
+    let (q, v, tau, dd, buf) = data.parts_with_scratch();
+    let d = aba_derivatives(model, dd, q, v, tau)?;
+    let acc = V18::from_column_slice(d.ddq.as_slice());
+    let (fq, fv, fu) = (to_m18(d.ddq_dq), to_m18(d.ddq_dv), B18::from_fn(|r, c| d.minv[(r, 6 + c)]));
+    buf.copy_from_slice((v_now + acc * h).as_slice());
+    let imp = impact_map_derivatives(model, dd, q, buf, mode)?;
+    for (i, fi) in f.iter_mut().enumerate() {
+        *fi = imp.impulse[i] / h;
+    }
+    if let Some((jx, ju)) = jac {
+        let idq = SMatrix::<f64, 12, NV>::from_fn(|r, c| imp.impulse_dq[(r, c)]);
+        let idv = SMatrix::<f64, 12, NV>::from_fn(|r, c| imp.impulse_dv[(r, c)]);
+        jx.fixed_view_mut::<12, NV>(0, 0).copy_from(&((idq + idv * fq * h) / h));
+        jx.fixed_view_mut::<12, NV>(0, NV).copy_from(&(idv * (M18::identity() + fv * h) / h));
+        ju.copy_from(&(idv * fu));
+    }
+    Ok(f)
+}

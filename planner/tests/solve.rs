@@ -13,7 +13,10 @@ fn pool(threads: usize) -> Option<Arc<rayon::ThreadPool>> {
 }
 
 fn solve(a1: &A1, vy: f64, transition: TransitionLinearization, iterations: usize, threads: usize) -> (hilqr::SolveReport<StanceSet>, StandProblem) {
-    let settings = ProblemSettings { transition, max_iterations: iterations, ..ProblemSettings::default() };
+    solve_with(a1, vy, ProblemSettings { transition, max_iterations: iterations, ..ProblemSettings::default() }, threads)
+}
+
+fn solve_with(a1: &A1, vy: f64, settings: ProblemSettings, threads: usize) -> (hilqr::SolveReport<StanceSet>, StandProblem) {
     let mut p = StandProblem::new(a1, &settings, pool(threads)).unwrap();
     let mut x0 = p.stand.x;
     x0[NQ + 1] = vy;
@@ -22,20 +25,36 @@ fn solve(a1: &A1, vy: f64, transition: TransitionLinearization, iterations: usiz
 }
 
 #[test]
-fn a_lateral_start_at_0p3_m_s_is_brought_back_toward_the_stand() {
+fn a_lateral_start_at_0p3_m_s_is_brought_back_toward_the_stand_on_four_loaded_feet() {
     let a1 = A1::a1().unwrap();
-    let (r, _) = solve(&a1, 0.3, TransitionLinearization::Saltation, 6, 2);
+    let (r, p) = solve(&a1, 0.3, TransitionLinearization::Saltation, 8, 2);
     let seed = r.history[0].cost;
-    // Measured (release, 2026-12-16): 29.9 → 8.50 in 6 iterations.
-    assert!(r.cost < 0.35 * seed, "cost {} from seed {seed}", r.cost);
-    assert!(r.history.iter().any(|h| h.alpha >= 0.5 && h.candidate.is_some()), "full Newton-like steps are accepted: {:?}", r.history);
+    // Measured (release, 2026-12-16): 119.9 → 8.73, five full steps (α = 1) accepted.
+    assert!(r.cost < 0.15 * seed, "cost {} from seed {seed}", r.cost);
+    assert!(r.history.iter().filter(|h| h.alpha == 1.0 && h.candidate.is_some()).count() >= 3, "full steps are accepted: {:?}", r.history);
+    // The stance-force terms keep every foot loaded; without them the plan unloads FR to 2 N
+    // and it chatters off and on (2 events).
+    assert_eq!(p.solver.trajectory().transition_count(), 0);
+    let mut off = ProblemSettings { max_iterations: 8, ..ProblemSettings::default() };
+    off.weights.normal_force_weight = 0.0;
+    off.weights.friction_weight = 0.0;
+    let (_, p_off) = solve_with(&a1, 0.3, off, 2);
+    assert!(p_off.solver.trajectory().transition_count() > 0, "without the force terms a foot unloads");
 }
 
 #[test]
-fn saltation_ends_at_or_below_the_reset_jacobian_after_a_1_m_s_start() {
+fn without_stance_force_terms_saltation_ends_below_the_reset_jacobian_after_a_1_m_s_start() {
+    // The paper's ordering (Table I) in this set-up only: with the stance-force terms on, the
+    // 1 m/s solves (all of which still fall) end the other way round (README).
     let a1 = A1::a1().unwrap();
-    let (xi, _) = solve(&a1, 1.0, TransitionLinearization::Saltation, 6, 2);
-    let (dxr, _) = solve(&a1, 1.0, TransitionLinearization::ResetJacobian, 6, 2);
+    let settings = |transition| {
+        let mut s = ProblemSettings { transition, max_iterations: 6, ..ProblemSettings::default() };
+        s.weights.normal_force_weight = 0.0;
+        s.weights.friction_weight = 0.0;
+        s
+    };
+    let (xi, _) = solve_with(&a1, 1.0, settings(TransitionLinearization::Saltation), 2);
+    let (dxr, _) = solve_with(&a1, 1.0, settings(TransitionLinearization::ResetJacobian), 2);
     // Measured (release, 2026-12-16): seed 42 289, Ξ 3 215, D_xR 18 841.
     assert!(xi.cost < 0.2 * xi.history[0].cost, "Ξ lowers the cost: {} from {}", xi.cost, xi.history[0].cost);
     assert!(xi.cost <= dxr.cost, "Ξ {} vs D_xR {}", xi.cost, dxr.cost);

@@ -97,6 +97,26 @@ pub fn backward_pass<M: Copy, C, const NX: usize, const NDX: usize, const NU: us
 where
     C: Cost<M, NX, NDX, NU>,
 {
+    backward_pass_with_forces(cost, r, &[], 0, a, b, pre_maps, mu, gains)
+}
+
+/// [`backward_pass`] with the reference's mean contact forces per step (`forces_per_knot`
+/// entries each), which the running cost's expansion sees ([`Cost::running_expansion_with_forces`]).
+#[allow(clippy::too_many_arguments)]
+pub fn backward_pass_with_forces<M: Copy, C, const NX: usize, const NDX: usize, const NU: usize>(
+    cost: &C,
+    r: &Trajectory<M, NX, NU>,
+    forces: &[f64],
+    forces_per_knot: usize,
+    a: &[TangentMatrix<NDX>],
+    b: &[InputMatrix<NDX, NU>],
+    pre_maps: &[Vec<PreEventMap<NDX, NU>>],
+    mu: f64,
+    gains: &mut Gains<NDX, NU>,
+) -> Result<ExpectedReduction, NotPositiveDefinite>
+where
+    C: Cost<M, NX, NDX, NU>,
+{
     let n = r.horizon();
     let mut term = StateExpansion { vx: Tangent::<NDX>::zeros(), vxx: TangentMatrix::<NDX>::zeros() };
     cost.terminal_expansion_in_mode(&r.xs[n], r.modes[n], r.transitions_before[n], &mut term);
@@ -109,7 +129,8 @@ where
     let eye_u = SMatrix::<f64, NU, NU>::identity();
     for k in (0..n).rev() {
         // 1. Action value.
-        cost.running_expansion_in_mode(k, &r.xs[k], &r.us[k], r.modes[k], r.transitions_before[k], &mut l);
+        let fk = forces.get(k * forces_per_knot..(k + 1) * forces_per_knot).unwrap_or(&[]);
+        cost.running_expansion_with_forces(k, &r.xs[k], &r.us[k], r.modes[k], r.transitions_before[k], fk, &mut l);
         let (ak, bk) = (&a[k], &b[k]);
         let vxx_a = vxx * ak;
         let mut qx = l.lx + ak.transpose() * vx;

@@ -137,3 +137,30 @@ where
     traj.cost = total;
     total
 }
+
+/// The cost J of a rollout as the engine returned it: [`trajectory_cost`] with each knot's
+/// running cost given that step's mean contact forces ([`Cost::running_with_forces`]). Writes
+/// `buffer.traj.cost` and returns it. The solver scores every candidate with this.
+pub fn rollout_cost<M: Copy, C, const NX: usize, const NDX: usize, const NU: usize>(cost: &C, buffer: &mut crate::rollout::RolloutBuffer<M, NX, NU>) -> f64
+where
+    C: Cost<M, NX, NDX, NU>,
+{
+    let n = buffer.horizon();
+    let with_transition_cost = cost.has_transition_cost();
+    let fpk = buffer.forces_per_knot;
+    let mut total = 0.0;
+    for k in 0..n {
+        let forces = &buffer.contact_forces[k * fpk..(k + 1) * fpk];
+        let t = &buffer.traj;
+        total += cost.running_with_forces(k, &t.xs[k], &t.us[k], t.modes[k], t.transitions_before[k], forces);
+        if with_transition_cost {
+            for e in &t.events[k] {
+                total += cost.transition(e.from, e.to, e.t, &e.x_minus);
+            }
+        }
+    }
+    let t = &buffer.traj;
+    total += cost.terminal_in_mode(&t.xs[n], t.modes[n], t.transitions_before[n]);
+    buffer.traj.cost = total;
+    total
+}

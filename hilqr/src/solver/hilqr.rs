@@ -2,7 +2,7 @@
 //! loop. The line search lives in [`super::line_search`].
 
 use super::backward::{self, ExpectedReduction, Gains};
-use super::forward::{self, trajectory_cost};
+use super::forward::{self, rollout_cost};
 use super::line_search::LineSearchOutcome;
 use super::linearize::{linearize_step, PreEventMap};
 use super::realtime::{CancelToken, ImprovedIterate, IterateCallback};
@@ -206,6 +206,9 @@ where
         let start = Instant::now();
         self.begin_solve(x0, mode0);
         let seeded = forward::rollout(&self.system, &mut self.data, &self.cost, &self.settings.integrator, x0, mode0, policy, &mut self.reference.traj);
+        // A seed rolled out on the model has no engine forces: a cost on contact forces sees
+        // zeros until the first line search (seed such costs with `solve_warm` instead).
+        self.reference.contact_forces.fill(0.0);
         if seeded.is_err() || !self.reference.traj.cost.is_finite() {
             return Ok(self.report(SolveStatus::NumericalFailure, 0, f64::INFINITY, 0.0, start));
         }
@@ -242,7 +245,7 @@ where
         for i in 0..self.candidates.len() {
             let slot = &mut self.slots[i];
             if slot.status.is_ok() {
-                let c = trajectory_cost(&self.cost, &mut slot.buffer.traj);
+                let c = rollout_cost(&self.cost, &mut slot.buffer);
                 if c.is_finite() && best.is_none_or(|(_, b)| c < b) {
                     best = Some((i, c));
                 }
@@ -269,7 +272,7 @@ where
         let mut mu = reg.mu_init;
         let mut mu_step = 1.0f64;
         loop {
-            match backward::backward_pass(&self.cost, &self.reference.traj, &self.a, &self.b, &self.pre_maps, mu, &mut self.gains) {
+            match backward::backward_pass_with_forces(&self.cost, &self.reference.traj, &self.reference.contact_forces, self.reference.forces_per_knot, &self.a, &self.b, &self.pre_maps, mu, &mut self.gains) {
                 Ok(r) => return Ok(r),
                 Err(e) => {
                     mu_step = mu_step.max(1.0) * reg.factor;
@@ -346,7 +349,7 @@ where
     /// Lets the cost see the new iterate, then rescores it under the cost's current weights.
     fn adopt_iterate(&mut self) {
         self.cost.observe_iterate(&self.reference);
-        trajectory_cost(&self.cost, &mut self.reference.traj);
+        rollout_cost(&self.cost, &mut self.reference);
     }
 
     fn iterate(&mut self, start: Instant) -> SolveReport<S::Mode> {
@@ -378,7 +381,7 @@ where
             iteration += 1;
             // Backward pass, raising μ until Q_uu + μI is positive definite.
             let red = loop {
-                match backward::backward_pass(&self.cost, &self.reference.traj, &self.a, &self.b, &self.pre_maps, mu, &mut self.gains) {
+                match backward::backward_pass_with_forces(&self.cost, &self.reference.traj, &self.reference.contact_forces, self.reference.forces_per_knot, &self.a, &self.b, &self.pre_maps, mu, &mut self.gains) {
                     Ok(r) => break Some(r),
                     Err(_) => {
                         mu_step = mu_step.max(1.0) * reg.factor;

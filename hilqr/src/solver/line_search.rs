@@ -16,7 +16,7 @@
 //!   backtracking returns.
 
 use super::backward::ExpectedReduction;
-use super::forward::trajectory_cost;
+use super::forward::rollout_cost;
 use super::settings::LineSearchSelection;
 use super::{Solver, SolveStatus};
 use crate::cost::Cost;
@@ -76,7 +76,7 @@ where
             let slot = &mut self.slots[0];
             slot.status = self.rollout.rollout(&spec, &policy, &mut slot.policy_scratch, &mut slot.workspace, &mut slot.buffer);
             if slot.status.is_ok() {
-                let c = trajectory_cost(&self.cost, &mut slot.buffer.traj);
+                let c = rollout_cost(&self.cost, &mut slot.buffer);
                 if accepts(self.reference.traj.cost, c, -red.at(alpha), ls.accept_ratio) {
                     return LineSearchOutcome::Accepted { slot: 0, candidate: Candidate::Step(alpha) };
                 }
@@ -138,7 +138,7 @@ where
             if slot.status.is_err() {
                 continue;
             }
-            let c = trajectory_cost(&self.cost, &mut slot.buffer.traj);
+            let c = rollout_cost(&self.cost, &mut slot.buffer);
             let expected = match self.candidates[i] {
                 Candidate::Step(a) => -red.at(a),
                 Candidate::Reference => 0.0,
