@@ -132,6 +132,19 @@ pub struct A1Cost {
     force_data: Mutex<A1Data>,
     /// Knot interval, s.
     dt: f64,
+    /// Per horizon knot, the force Jacobians at the iterate's (x_k, u_k) where a force term is
+    /// active, computed once per iterate in `observe_iterate` (the backward pass may run
+    /// several times per iterate as μ rises).
+    force_jacobians: Vec<Option<ForceJacobian>>,
+}
+
+/// Cached force Jacobians of one knot and the point they were taken at.
+#[derive(Clone, Copy)]
+struct ForceJacobian {
+    x: State,
+    u: Torques,
+    jx: SMatrix<f64, 12, NDX>,
+    ju: SMatrix<f64, 12, NUM_MOTORS>,
 }
 
 /// The active stance-force residuals of one foot: (value, ∂r/∂(f_x, f_y, f_z), weight).
@@ -160,7 +173,7 @@ impl A1Cost {
         };
         let leg_of_joint = std::array::from_fn(|jm| (0..NUM_MOTORS).find(|&m| a1.chart().v_index(m) == 6 + jm).map_or(0, |m| m / 3));
         let dt = tracking.reference.trajectory().dt;
-        Self { tracking, weights, leg_of_joint, force_data: Mutex::new(hilqr::HybridSystem::create_data(a1)), dt }
+        Self { tracking, weights, leg_of_joint, force_data: Mutex::new(hilqr::HybridSystem::create_data(a1)), dt, force_jacobians: vec![None; horizon] }
     }
 
     /// The stance-force penalty of a knot in `mode` with mean forces `forces` (12, world).
@@ -175,24 +188,31 @@ impl A1Cost {
             .sum()
     }
 
-    /// Adds the Gauss-Newton expansion of [`A1Cost::force_penalty`] at (x, u) to `out`.
-    fn add_force_expansion(&self, mode: StanceSet, x: &State, u: &Torques, forces: &[f64], out: &mut RunningExpansion<NDX, NUM_MOTORS>) {
-        if forces.len() < 3 * NUM_LEGS || self.weights.normal_force_weight == 0.0 && self.weights.friction_weight == 0.0 {
-            return;
-        }
-        let active = (0..NUM_LEGS).any(|leg| mode.contains(leg) && force_residuals(&self.weights, &forces[3 * leg..3 * leg + 3]).iter().any(|(r, _, w)| *r > 0.0 && *w > 0.0));
-        if !active {
-            return;
-        }
+    /// Whether any stance-force term is active for a knot in `mode` with `forces`.
+    fn force_terms_active(&self, mode: StanceSet, forces: &[f64]) -> bool {
+        forces.len() >= 3 * NUM_LEGS
+            && (self.weights.normal_force_weight != 0.0 || self.weights.friction_weight != 0.0)
+            && (0..NUM_LEGS).any(|leg| mode.contains(leg) && force_residuals(&self.weights, &forces[3 * leg..3 * leg + 3]).iter().any(|(r, _, w)| *r > 0.0 && *w > 0.0))
+    }
+
+    /// The force Jacobians of the projected step at (x, u) in `mode` (None on a model error).
+    fn force_jacobian(&self, mode: StanceSet, x: &State, u: &Torques) -> Option<ForceJacobian> {
         let (mut jx, mut ju) = (SMatrix::<f64, 12, NDX>::zeros(), SMatrix::<f64, 12, NUM_MOTORS>::zeros());
-        let a1 = &self.tracking.system;
         let ok = {
             let mut data = self.force_data.lock().unwrap_or_else(|e| e.into_inner());
-            knot_forces(a1.model(), &mut data, mode, x, u, self.dt, Some((&mut jx, &mut ju))).is_ok()
+            knot_forces(self.tracking.system.model(), &mut data, mode, x, u, self.dt, Some((&mut jx, &mut ju))).is_ok()
         };
-        if !ok || !(jx.iter().chain(ju.iter()).all(|v| v.is_finite())) {
+        (ok && jx.iter().chain(ju.iter()).all(|v| v.is_finite())).then_some(ForceJacobian { x: *x, u: *u, jx, ju })
+    }
+
+    /// Adds the Gauss-Newton expansion of [`A1Cost::force_penalty`] at (x, u) of knot k to `out`.
+    #[allow(clippy::too_many_arguments)]
+    fn add_force_expansion(&self, k: usize, mode: StanceSet, x: &State, u: &Torques, forces: &[f64], out: &mut RunningExpansion<NDX, NUM_MOTORS>) {
+        if !self.force_terms_active(mode, forces) {
             return;
         }
+        let cached = self.force_jacobians.get(k).copied().flatten().filter(|c| c.x == *x && c.u == *u);
+        let Some(ForceJacobian { jx, ju, .. }) = cached.or_else(|| self.force_jacobian(mode, x, u)) else { return };
         for leg in (0..NUM_LEGS).filter(|&l| mode.contains(l)) {
             for (r, g, w) in force_residuals(&self.weights, &forces[3 * leg..3 * leg + 3]) {
                 if r <= 0.0 || w == 0.0 {
@@ -272,10 +292,18 @@ impl Cost<StanceSet, NX, NDX, NUM_MOTORS> for A1Cost {
     }
     fn running_expansion_with_forces(&self, k: usize, x: &State, u: &Torques, mode: StanceSet, transitions: usize, forces: &[f64], out: &mut RunningExpansion<NDX, NUM_MOTORS>) {
         self.running_expansion_in_mode(k, x, u, mode, transitions, out);
-        self.add_force_expansion(mode, x, u, forces, out);
+        self.add_force_expansion(k, mode, x, u, forces, out);
     }
     fn observe_iterate(&mut self, iterate: &RolloutBuffer<StanceSet, NX, NUM_MOTORS>) {
-        if !self.weights.grf_weighted_r || iterate.forces_per_knot < 3 * NUM_LEGS {
+        if iterate.forces_per_knot < 3 * NUM_LEGS {
+            return;
+        }
+        let t = &iterate.traj;
+        for k in 0..iterate.horizon().min(self.force_jacobians.len()) {
+            let f = iterate.contact_force(k);
+            self.force_jacobians[k] = if self.force_terms_active(t.modes[k], f) { self.force_jacobian(t.modes[k], &t.xs[k], &t.us[k]) } else { None };
+        }
+        if !self.weights.grf_weighted_r {
             return;
         }
         let n = iterate.horizon().min(self.tracking.input_weights.len());
