@@ -109,15 +109,8 @@ fn projected(
     let (v_next, pq, pv) = project(data, &v_free)?;
     let (v_start, p0q, p0v) = if trapezoid { project(data, &v_now)? } else { (v_next, M18::zeros(), M18::zeros()) };
     let w = if trapezoid { (v_start + v_next) * (0.5 * h) } else { v_next * h };
-    let mut dx = StateTangent::zeros();
-    dx.fixed_rows_mut::<NV>(0).copy_from(&w);
-    dx.fixed_rows_mut::<NV>(NV).copy_from(&(v_next - v_now));
-    let x_next = integrate_state(x, &dx)?;
+    let (x_next, dx) = advance(x, &v_now, &v_next, &w)?;
     if let Some((a, b)) = jac {
-        let (mut jx, mut jw) = (StateMatrix::zeros(), StateMatrix::zeros());
-        integrate_state_jacobians(&dx, &mut jx, &mut jw);
-        let jq: M18 = jx.fixed_view::<NV, NV>(0, 0).into_owned();
-        let jw: M18 = jw.fixed_view::<NV, NV>(0, 0).into_owned();
         let eye = M18::identity();
         let dvn_dq = pq + pv * fq * h;
         let dvn_dv = pv * (eye + fv * h);
@@ -127,14 +120,41 @@ fn projected(
         } else {
             (dvn_dq * h, dvn_dv * h, dvn_du * h)
         };
-        a.fixed_view_mut::<NV, NV>(0, 0).copy_from(&(jq + jw * dw_dq));
-        a.fixed_view_mut::<NV, NV>(0, NV).copy_from(&(jw * dw_dv));
-        a.fixed_view_mut::<NV, NV>(NV, 0).copy_from(&dvn_dq);
-        a.fixed_view_mut::<NV, NV>(NV, NV).copy_from(&dvn_dv);
-        b.fixed_view_mut::<NV, NUM_MOTORS>(0, 0).copy_from(&(jw * dw_du));
-        b.fixed_view_mut::<NV, NUM_MOTORS>(NV, 0).copy_from(&dvn_du);
+        write_jacobians(&dx, &StepDerivatives { dvn_dq, dvn_dv, dvn_du, dw_dq, dw_dv, dw_du }, a, b);
     }
     Ok(x_next)
+}
+
+/// ∂v'/∂(q, v, u) and ∂w/∂(q, v, u) of one step, w the configuration increment (q' = q ⊕ w).
+struct StepDerivatives {
+    dvn_dq: M18,
+    dvn_dv: M18,
+    dvn_du: B18,
+    dw_dq: M18,
+    dw_dv: M18,
+    dw_du: B18,
+}
+
+/// x' = (q ⊕ w, v'), and the tangent increment that gives it.
+fn advance(x: &State, v_now: &V18, v_next: &V18, w: &V18) -> Result<(State, StateTangent), DynamicsError> {
+    let mut dx = StateTangent::zeros();
+    dx.fixed_rows_mut::<NV>(0).copy_from(w);
+    dx.fixed_rows_mut::<NV>(NV).copy_from(&(v_next - v_now));
+    Ok((integrate_state(x, &dx)?, dx))
+}
+
+/// A = ∂x'/∂x and B = ∂x'/∂u from the step's derivatives: ∂q'/∂· = J_q·[· = q] + J_w·∂w/∂·.
+fn write_jacobians(dx: &StateTangent, d: &StepDerivatives, a: &mut TangentMatrix<NDX>, b: &mut InputMatrix<NDX, NUM_MOTORS>) {
+    let (mut jx, mut jw) = (StateMatrix::zeros(), StateMatrix::zeros());
+    integrate_state_jacobians(dx, &mut jx, &mut jw);
+    let jq: M18 = jx.fixed_view::<NV, NV>(0, 0).into_owned();
+    let jw: M18 = jw.fixed_view::<NV, NV>(0, 0).into_owned();
+    a.fixed_view_mut::<NV, NV>(0, 0).copy_from(&(jq + jw * d.dw_dq));
+    a.fixed_view_mut::<NV, NV>(0, NV).copy_from(&(jw * d.dw_dv));
+    a.fixed_view_mut::<NV, NV>(NV, 0).copy_from(&d.dvn_dq);
+    a.fixed_view_mut::<NV, NV>(NV, NV).copy_from(&d.dvn_dv);
+    b.fixed_view_mut::<NV, NUM_MOTORS>(0, 0).copy_from(&(jw * d.dw_du));
+    b.fixed_view_mut::<NV, NUM_MOTORS>(NV, 0).copy_from(&d.dvn_du);
 }
 
 /// One step of `h` from x in `mode` with u held; with `jac`, also A = ∂x'/∂x and B = ∂x'/∂u.
@@ -165,26 +185,13 @@ fn trapezoid_euler(
     };
     let v_next = v_now + ddq * h;
     let w = (v_now + v_next) * (0.5 * h);
-    let mut dx = StateTangent::zeros();
-    dx.fixed_rows_mut::<NV>(0).copy_from(&w);
-    dx.fixed_rows_mut::<NV>(NV).copy_from(&(v_next - v_now));
-    let x_next = integrate_state(x, &dx)?;
+    let (x_next, dx) = advance(x, &v_now, &v_next, &w)?;
     if let Some(((a, b), fq, fv, fu)) = derivs {
-        let (mut jx, mut jw) = (StateMatrix::zeros(), StateMatrix::zeros());
-        integrate_state_jacobians(&dx, &mut jx, &mut jw);
-        let jq: M18 = jx.fixed_view::<NV, NV>(0, 0).into_owned();
-        let jw: M18 = jw.fixed_view::<NV, NV>(0, 0).into_owned();
         let eye = M18::identity();
-        let dvn_dq = fq * h;
-        let dvn_dv = eye + fv * h;
-        let dvn_du = fu * h;
+        let (dvn_dq, dvn_dv, dvn_du) = (fq * h, eye + fv * h, fu * h);
         let hh = 0.5 * h;
-        a.fixed_view_mut::<NV, NV>(0, 0).copy_from(&(jq + jw * (dvn_dq * hh)));
-        a.fixed_view_mut::<NV, NV>(0, NV).copy_from(&(jw * ((eye + dvn_dv) * hh)));
-        a.fixed_view_mut::<NV, NV>(NV, 0).copy_from(&dvn_dq);
-        a.fixed_view_mut::<NV, NV>(NV, NV).copy_from(&dvn_dv);
-        b.fixed_view_mut::<NV, NUM_MOTORS>(0, 0).copy_from(&(jw * (dvn_du * hh)));
-        b.fixed_view_mut::<NV, NUM_MOTORS>(NV, 0).copy_from(&dvn_du);
+        let d = StepDerivatives { dvn_dq, dvn_dv, dvn_du, dw_dq: dvn_dq * hh, dw_dv: (eye + dvn_dv) * hh, dw_du: dvn_du * hh };
+        write_jacobians(&dx, &d, a, b);
     }
     Ok(x_next)
 }
