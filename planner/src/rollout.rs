@@ -47,11 +47,19 @@ pub struct SimRolloutSettings {
     pub debounce_substeps: usize,
     /// Contact events kept per rollout. Default 64.
     pub max_events: usize,
+    /// Apply the policy through the motor split (what the plant gets). Default true; false
+    /// sends the law's torque as pure feedforward (kp = kd = 0), which is what the backward
+    /// pass models — for measuring what the split changes.
+    pub motor_split: bool,
+    /// Evaluate the policy at every substep (default true, what a 1 kHz tracker does); false
+    /// evaluates it at the knot and holds the command over the knot's substeps, which is the
+    /// backward pass's model (one input per knot) — for measuring what re-evaluation changes.
+    pub policy_every_substep: bool,
 }
 
 impl Default for SimRolloutSettings {
     fn default() -> Self {
-        Self { plant: SimParams::default(), debounce_substeps: 2, max_events: 64 }
+        Self { plant: SimParams::default(), debounce_substeps: 2, max_events: 64, motor_split: true, policy_every_substep: true }
     }
 }
 
@@ -208,6 +216,9 @@ impl BatchRollout<StanceSet, NX, NDX, NUM_MOTORS> for SimRollout {
             dt: spec.dt,
         };
         let chart = self.a1.chart();
+        let split = self.settings.motor_split;
+        let every = self.settings.policy_every_substep;
+        let mut held = MotorCommand::ZERO;
         {
             let out = &mut *out;
             let rec = &mut rec;
@@ -224,6 +235,10 @@ impl BatchRollout<StanceSet, NX, NDX, NUM_MOTORS> for SimRollout {
                 if j == 0 {
                     out.begin_knot(k, &x, mode, rec.count);
                 }
+                if j > 0 && !every {
+                    *command = held;
+                    return;
+                }
                 let t = spec.t0 + input.substep as f64 * h;
                 let q = PolicyQuery { knot: k, substep: j, substeps: m, t, x, mode, transitions: rec.count };
                 let p = policy.evaluate(scratch, &q);
@@ -238,13 +253,18 @@ impl BatchRollout<StanceSet, NX, NDX, NUM_MOTORS> for SimRollout {
                     let col = chart.v_index(motor);
                     let jm = col - 6;
                     let (q_ref, v_ref) = (p.x_ref[1 + col], p.x_ref[NQ + col]);
-                    let s = split_joint(p.u[jm], gain[(jm, col)], gain[(jm, NV + col)], x[1 + col] - q_ref, x[NQ + col] - v_ref);
-                    *target = MotorTarget { q: q_ref, dq: v_ref, tau: s.tau, kp: s.kp, kd: s.kd };
+                    *target = if split {
+                        let s = split_joint(p.u[jm], gain[(jm, col)], gain[(jm, NV + col)], x[1 + col] - q_ref, x[NQ + col] - v_ref);
+                        MotorTarget { q: q_ref, dq: v_ref, tau: s.tau, kp: s.kp, kd: s.kd }
+                    } else {
+                        MotorTarget { q: q_ref, dq: v_ref, tau: p.u[jm].clamp(-robot::TORQUE_LIMIT, robot::TORQUE_LIMIT), kp: 0.0, kd: 0.0 }
+                    };
                     applied[jm] = p.u[jm].clamp(-robot::TORQUE_LIMIT, robot::TORQUE_LIMIT);
                 }
                 if j == 0 {
                     out.traj.us[k] = applied;
                     out.gain_knots[k] = p.gain_knot;
+                    held = *command;
                 }
             };
             ws.sim.run(0, &ws.start, &mut apply).map_err(|_| RolloutError::Engine { knot: 0, what: "invalid start state" })?;

@@ -1,0 +1,80 @@
+//! The first-order check behind the planner README's diagnosis of the stalled solves: after
+//! `--iterations` iterations from a 0.3 m/s lateral start, one fresh backward pass (μ = 0) and
+//! its direction rolled out in the simulator at α = 1 … 1e-5 and α = 0. For a correct
+//! linearisation of a consistent rollout, J(α = 0) equals the iterate's cost and
+//! actual/predicted δJ(α) tends to 1 as α → 0.
+//!
+//! `cargo run --release -p planner --example first_order_check -- [--iterations N]
+//!   [--hold-per-knot] [--no-split] [--no-force-terms] [--friction MU] [--substeps M]`
+use clap::Parser;
+use dynamics::StanceSet;
+use hilqr::rollout::{BatchRollout, Candidate, PolicyBatch, PolicyScratch, RolloutShape, RolloutSlot, RolloutSpec};
+use hilqr::solver::forward::rollout_cost;
+use hilqr::HybridSystem;
+use planner::{ProblemSettings, StandProblem, A1};
+use robot::NQ;
+use std::sync::Arc;
+#[derive(Parser)]
+struct Args {
+    /// Iterations before the check.
+    #[arg(long, default_value_t = 2)]
+    iterations: usize,
+    /// Hold the policy's command over each knot's substeps (the backward pass's model).
+    #[arg(long)]
+    hold_per_knot: bool,
+    /// Send the law as pure torque instead of through the motor split.
+    #[arg(long)]
+    no_split: bool,
+    /// Switch the stance-force cost terms off.
+    #[arg(long)]
+    no_force_terms: bool,
+    /// Plant friction coefficient (default: the simulator's 0.8).
+    #[arg(long)]
+    friction: Option<f64>,
+    /// Simulator substeps per 10 ms knot.
+    #[arg(long, default_value_t = 10)]
+    substeps: usize,
+}
+
+fn main() {
+    let args = Args::parse();
+    let a1 = A1::a1().unwrap();
+    let pool = Arc::new(rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap());
+    let (split, sub, forces, iters) = (!args.no_split, args.substeps, !args.no_force_terms, args.iterations);
+    let mut s = ProblemSettings { max_iterations: iters, substeps: sub, ..ProblemSettings::default() };
+    s.rollout.motor_split = split;
+    s.rollout.policy_every_substep = !args.hold_per_knot;
+    if let Some(mu) = args.friction {
+        s.rollout.plant.contact.friction = mu;
+    }
+    if !forces {
+        s.weights.normal_force_weight = 0.0;
+        s.weights.friction_weight = 0.0;
+    }
+    let mut p = StandProblem::new(&a1, &s, Some(pool.clone())).unwrap();
+    let mut x0 = p.stand.x;
+    x0[NQ + 1] = 0.3;
+    let r = p.solve(&x0, StanceSet::ALL4).unwrap();
+    println!("policy every substep {}, motor split {split}, {sub} substeps, force terms {forces}, plant μ {}: {:?}, cost {:.4} after {} iterations", s.rollout.policy_every_substep, s.rollout.plant.contact.friction, r.status, r.cost, r.iterations);
+    let red = p.solver.compute_gains().unwrap();
+    let traj = p.solver.trajectory().clone();
+    let j0 = traj.cost;
+    let gains = p.solver.gains().clone();
+    let st = p.solver.settings;
+    let alphas = [1.0, 0.1, 0.01, 0.001, 0.0001, 0.00001, 0.0];
+    let candidates: Vec<Candidate> = alphas.iter().map(|&a| Candidate::Step(a)).collect();
+    let engine = p.solver.rollout_engine();
+    let n = traj.horizon();
+    let shape = RolloutShape { knots: n, substeps: st.substeps, max_events_per_step: 16, forces_per_knot: engine.forces_per_knot() };
+    let mut slots: Vec<_> = candidates.iter().map(|_| RolloutSlot::new(&shape, PolicyScratch::new(a1.create_data(), 64, n), engine.create_workspace(&shape), StanceSet::ALL4)).collect();
+    let spec = RolloutSpec { t0: 0.0, dt: traj.dt, substeps: st.substeps, x0, mode0: StanceSet::ALL4 };
+    let batch = PolicyBatch { system: &a1, integrator: &st.integrator, rule: st.extension, iterate: (&traj, &gains, 999), reference: None, candidates: &candidates };
+    engine.rollout_batch(Some(&pool), &spec, &batch, &mut slots);
+    let j_zero = rollout_cost(&p.solver.cost, &mut slots[alphas.len() - 1].buffer);
+    println!("J(iterate) {j0:.6}, J(alpha=0 rollout) {j_zero:.6}; predicted dJ(1) {:.4e}", red.at(1.0));
+    for (i, &a) in alphas.iter().enumerate() {
+        let c = rollout_cost(&p.solver.cost, &mut slots[i].buffer);
+        let dx0: f64 = (0..n).map(|k| a1.difference(&traj.xs[k], &slots[i].buffer.traj.xs[k]).norm()).fold(0.0, f64::max);
+        println!("alpha {a:>6}: actual dJ {:+.4e} (vs alpha0 {:+.4e}) predicted {:+.4e}  ratio {:.3}  max|dx| {dx0:.3e} events {}", c - j0, c - j_zero, red.at(a), (c - j_zero) / red.at(a), slots[i].buffer.traj.transition_count());
+    }
+}
