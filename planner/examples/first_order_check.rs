@@ -34,6 +34,15 @@ struct Args {
     /// Simulator substeps per 10 ms knot.
     #[arg(long, default_value_t = 10)]
     substeps: usize,
+    /// Weight of the friction-pyramid term (default: A1Weights').
+    #[arg(long)]
+    friction_weight: Option<f64>,
+    /// Friction coefficient the plan may use (default: A1Weights').
+    #[arg(long)]
+    plan_friction: Option<f64>,
+    /// Lateral start velocity, m/s.
+    #[arg(long, default_value_t = 0.3)]
+    velocity: f64,
 }
 
 fn main() {
@@ -51,9 +60,15 @@ fn main() {
         s.weights.normal_force_weight = 0.0;
         s.weights.friction_weight = 0.0;
     }
+    if let Some(w) = args.friction_weight {
+        s.weights.friction_weight = w;
+    }
+    if let Some(mu) = args.plan_friction {
+        s.weights.friction_coefficient = mu;
+    }
     let mut p = StandProblem::new(&a1, &s, Some(pool.clone())).unwrap();
     let mut x0 = p.stand.x;
-    x0[NQ + 1] = 0.3;
+    x0[NQ + 1] = args.velocity;
     let r = p.solve(&x0, StanceSet::ALL4).unwrap();
     println!("policy every substep {}, motor split {split}, {sub} substeps, force terms {forces}, plant μ {}: {:?}, cost {:.4} after {} iterations", s.rollout.policy_every_substep, s.rollout.plant.contact.friction, r.status, r.cost, r.iterations);
     let red = p.solver.compute_gains().unwrap();
