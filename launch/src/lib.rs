@@ -9,6 +9,7 @@
 pub mod binaries;
 pub mod stack;
 pub mod supervisor;
+pub mod systemd;
 
 pub use stack::{ProcessSpec, RestartPolicy, ScenarioSpec, StackSpec, DEFAULT_STACK, DEMO_STACK};
 pub use supervisor::{Outcome, Supervisor, SUMMARY_MARKER};

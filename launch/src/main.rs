@@ -1,4 +1,6 @@
 //! `launch [STACK.toml]`: run a stack; with no file, the embedded default stack (the main job).
+//! `launch systemd --stack NAME --out DIR`: write the stack's systemd units instead.
+//! `launch damp`: send the hal's damping datagrams to the robot (the hal unit's ExecStopPost=).
 
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -34,7 +36,84 @@ struct Args {
     out_dir: Option<PathBuf>,
 }
 
+/// `launch systemd`: systemd units for the robot computer from a stack file.
+#[derive(Parser, Debug)]
+#[command(name = "launch systemd", about = "Write one systemd unit per process of a stack, its target, tmpfiles.d/sysusers.d lines and the iceoryx2 config")]
+struct SystemdArgs {
+    /// A shipped stack (stand_push, stand_10s, demo, robot) or a stack file path.
+    #[arg(long, default_value = "stand_push")]
+    stack: String,
+    /// Output directory.
+    #[arg(long)]
+    out: PathBuf,
+    /// Override the stack's binary directory (ExecStart= paths), e.g. for checking the units
+    /// against a build directory.
+    #[arg(long)]
+    bin_dir: Option<String>,
+}
+
+/// `launch damp`: what the hal unit runs after any stop or crash.
+#[derive(Parser, Debug)]
+#[command(name = "launch damp", about = "Send damping commands (kp 0, kd > 0, no torque) to the A1 over UDP for a while")]
+struct DampArgs {
+    /// Robot address.
+    #[arg(long, default_value = robot::wire::ROBOT_ADDR)]
+    robot_addr: String,
+    /// Local address to send from (the hal's; an ephemeral port if it is taken).
+    #[arg(long, default_value_t = format!("0.0.0.0:{}", robot::wire::LOCAL_PORT))]
+    local_addr: String,
+    /// How long, s.
+    #[arg(long, default_value_t = 1.0)]
+    for_s: f64,
+    /// Damping gain, N·m·s/rad.
+    #[arg(long, default_value_t = 3.0)]
+    kd: f64,
+    /// Ignored (the unit appends nothing, but `--prefix` is accepted for symmetry).
+    #[arg(long)]
+    prefix: Option<String>,
+}
+
+fn systemd_main(argv: Vec<String>) {
+    let a = SystemdArgs::parse_from(argv);
+    let (text, source) = match StackSpec::shipped(&a.stack) {
+        Some(t) => (t.to_string(), format!("launch/stacks/{}.toml", a.stack)),
+        None => (std::fs::read_to_string(&a.stack).unwrap_or_else(|e| fail(&format!("`{}` is neither a shipped stack nor a readable file: {e}", a.stack))), a.stack.clone()),
+    };
+    let mut stack = StackSpec::parse(&text).unwrap_or_else(|e| fail(&format!("invalid stack file: {e}")));
+    if let Some(b) = a.bin_dir {
+        stack.systemd.bin_dir = b;
+    }
+    let files = launch::systemd::generate(&stack, &source);
+    launch::systemd::write(&a.out, &files).unwrap_or_else(|e| fail(&format!("cannot write {}: {e}", a.out.display())));
+    for f in &files {
+        println!("{}", a.out.join(&f.name).display());
+    }
+}
+
+fn damp_main(argv: Vec<String>) {
+    let a = DampArgs::parse_from(argv);
+    let robot: std::net::SocketAddr = a.robot_addr.parse().unwrap_or_else(|e| fail(&format!("robot address `{}`: {e}", a.robot_addr)));
+    let sock = std::net::UdpSocket::bind(&a.local_addr).or_else(|_| std::net::UdpSocket::bind("0.0.0.0:0")).unwrap_or_else(|e| fail(&format!("cannot bind: {e}")));
+    let datagram = hal::safety::damping_datagram(a.kd).to_bytes();
+    let period = Duration::from_millis(2);
+    let end = Instant::now() + Duration::from_secs_f64(a.for_s);
+    let mut sent = 0u64;
+    while Instant::now() < end {
+        if sock.send_to(&datagram, robot).is_ok() {
+            sent += 1;
+        }
+        std::thread::sleep(period);
+    }
+    eprintln!("[launch damp] sent {sent} damping datagrams (kd {}) to {robot} over {:.1} s", a.kd, a.for_s);
+}
+
 fn main() {
+    let argv: Vec<String> = std::env::args().collect();
+    match argv.get(1).map(String::as_str) {
+        Some("systemd") => return systemd_main(argv[1..].to_vec()),
+        Some("damp") => return damp_main(argv[1..].to_vec()),
+        _ => {}
+    }
     let args = Args::parse();
     if args.print_default_stack {
         print!("{DEFAULT_STACK}");
@@ -45,7 +124,9 @@ fn main() {
         None if args.demo => launch::DEMO_STACK.to_string(),
         None => DEFAULT_STACK.to_string(),
     };
-    let stack = StackSpec::parse(&text).unwrap_or_else(|e| fail(&format!("invalid stack file: {e}")));
+    let mut stack = StackSpec::parse(&text).unwrap_or_else(|e| fail(&format!("invalid stack file: {e}")));
+    // Alternatives (`alternative_to`) are swapped in, never started with their primary.
+    stack.processes = stack.launched();
     let prefix = args.prefix.clone().or(stack.prefix.clone()).unwrap_or_else(|| format!("hq_{}_{}", stack.name, std::process::id()));
 
     let out_dir = args.out_dir.clone().unwrap_or_else(|| PathBuf::from("out").join(&stack.name));

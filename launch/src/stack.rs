@@ -40,10 +40,82 @@ pub struct ProcessSpec {
     /// Whether the launcher appends `--prefix` (off for programs that do not speak the topics).
     #[serde(default = "yes")]
     pub pass_prefix: bool,
+    /// CPU cores this process runs on (systemd `CPUAffinity=`); empty: any.
+    #[serde(default)]
+    pub cores: Vec<usize>,
+    /// SCHED_FIFO priority (1-99) for a 1 kHz loop (`CPUSchedulingPolicy=fifo`, `LimitRTPRIO=`);
+    /// absent: normal priority, no realtime (e.g. the planner, whose workers would inherit FIFO).
+    #[serde(default)]
+    pub rt_priority: Option<u8>,
+    /// Whether the binary speaks systemd's notify protocol (`msgs::process::SystemdNotify`):
+    /// `Type=notify` with `WatchdogSec=`; false writes `Type=exec` without a watchdog.
+    #[serde(default = "yes")]
+    pub notify: bool,
+    /// systemd `WatchdogSec=`, s (0: none). A liveness backstop (systemd is ~250 ms late), not
+    /// the processes' millisecond data-age watchdogs.
+    #[serde(default = "default_watchdog_s")]
+    pub watchdog_s: f64,
+    /// `TimeoutStopSec=`, s: SIGTERM, then SIGKILL after this (longer than the hal's damping tail).
+    #[serde(default = "default_stop_timeout_s")]
+    pub stop_timeout_s: f64,
+    /// `ExecStopPost=`: a command (binary name, then arguments) run after every stop, crash or
+    /// watchdog kill, e.g. `["launch", "damp", …]` for the hal.
+    #[serde(default)]
+    pub stop_post: Vec<String>,
+    /// This entry is an alternative to the named process (same topics, e.g. another planner):
+    /// `launch` does not start it; systemd units make the pair `Conflicts=` with one ordering edge,
+    /// and the target wants only the primary.
+    #[serde(default)]
+    pub alternative_to: Option<String>,
+    /// Whether it talks to the network (the hal's UDP): otherwise the unit gets AF_UNIX only.
+    #[serde(default)]
+    pub network: bool,
 }
 
 fn default_max_restarts() -> u32 {
     3
+}
+
+fn default_watchdog_s() -> f64 {
+    1.0
+}
+
+fn default_stop_timeout_s() -> f64 {
+    3.0
+}
+
+/// Where `launch systemd` installs things on the robot computer.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields, rename_all = "kebab-case")]
+pub struct SystemdSpec {
+    /// Unit names: `<unit-prefix>-<process>@.service`, `<unit-prefix>@.target`.
+    pub unit_prefix: String,
+    /// Directory holding the installed binaries.
+    pub bin_dir: String,
+    /// The one system user (and group) of every process.
+    pub user: String,
+    /// Runtime directory: iceoryx2's root path is `<run-dir>/iox2/` (tmpfiles.d).
+    pub run_dir: String,
+    /// Configuration: the working directory (`config/iceoryx2.toml`) and `<prefix>.env` files.
+    pub config_dir: String,
+    /// `{out}` in arguments becomes `<state-dir>/<prefix>` (systemd `StateDirectory=`).
+    pub state_dir: String,
+    /// `{root}` in arguments (shipped files such as scenarios) becomes this.
+    pub share_dir: String,
+}
+
+impl Default for SystemdSpec {
+    fn default() -> Self {
+        Self {
+            unit_prefix: "hilqr".into(),
+            bin_dir: "/usr/local/bin".into(),
+            user: "hilqr".into(),
+            run_dir: "/run/hilqr".into(),
+            config_dir: "/etc/hilqr".into(),
+            state_dir: "/var/lib/hilqr".into(),
+            share_dir: "/usr/local/share/hilqr".into(),
+        }
+    }
 }
 
 fn yes() -> bool {
@@ -107,6 +179,9 @@ pub struct StackSpec {
     /// Top-level keys of the `--json` summary: name → "process.key" of a child's summary.
     #[serde(default)]
     pub summary: std::collections::BTreeMap<String, String>,
+    /// Installation as systemd units (`launch systemd`).
+    #[serde(default)]
+    pub systemd: SystemdSpec,
 }
 
 /// Substitute `{out}`, `{prefix}` and `{root}` (the source checkout the launcher was built from,
@@ -141,9 +216,37 @@ impl StackSpec {
         if let Some(w) = names.windows(2).find(|w| w[0] == w[1]) {
             return Err(format!("process name `{}` appears twice", w[0]));
         }
+        for p in &s.processes {
+            if let Some(a) = &p.alternative_to {
+                if !s.processes.iter().any(|q| &q.name == a && q.alternative_to.is_none()) {
+                    return Err(format!("`{}` is an alternative to `{a}`, which is not a (primary) process of the stack", p.name));
+                }
+            }
+            if p.rt_priority.is_some_and(|r| !(1..=99).contains(&r)) {
+                return Err(format!("`{}`: rt_priority must be 1-99", p.name));
+            }
+        }
         Ok(s)
     }
+
+    /// The processes `launch` starts: every entry except the alternatives.
+    pub fn launched(&self) -> Vec<ProcessSpec> {
+        self.processes.iter().filter(|p| p.alternative_to.is_none()).cloned().collect()
+    }
+
+    /// A stack shipped with the launcher, by name (`stand_push`, `stand_10s`, `demo`, `robot`).
+    pub fn shipped(name: &str) -> Option<&'static str> {
+        SHIPPED_STACKS.iter().find(|(n, _)| *n == name).map(|(_, t)| *t)
+    }
 }
+
+/// Stacks embedded in the launcher: (name, stack file text).
+pub const SHIPPED_STACKS: [(&str, &str); 4] = [
+    ("stand_push", DEFAULT_STACK),
+    ("stand_10s", include_str!("../stacks/stand_10s.toml")),
+    ("demo", DEMO_STACK),
+    ("robot", include_str!("../stacks/robot.toml")),
+];
 
 #[cfg(test)]
 mod tests {
@@ -185,5 +288,17 @@ mod tests {
         let unknown = "name='x'\n[[process]]\nname='a'\npackage='p'\nbin='b'\nrestrat='always'\n";
         assert!(StackSpec::parse(unknown).unwrap_err().contains("restrat"));
         assert!(StackSpec::parse("name='x'\nprocess=[]\n").is_err());
+        let orphan = "name='x'\n[[process]]\nname='a'\npackage='p'\nbin='b'\nalternative_to='nosuch'\n";
+        assert!(StackSpec::parse(orphan).unwrap_err().contains("nosuch"));
+    }
+
+    #[test]
+    fn alternatives_are_not_launched_and_every_shipped_stack_parses() {
+        for (name, text) in SHIPPED_STACKS {
+            StackSpec::parse(text).unwrap_or_else(|e| panic!("{name}: {e}"));
+        }
+        let s = StackSpec::parse(StackSpec::shipped("robot").unwrap()).unwrap();
+        let launched: Vec<String> = s.launched().into_iter().map(|p| p.name).collect();
+        assert!(launched.contains(&"planner".to_string()) && !launched.contains(&"planner_sway".to_string()), "{launched:?}");
     }
 }

@@ -1,5 +1,6 @@
 //! Scaffolding every binary of the stack uses: CLI flags, TOML configuration, non-blocking logs,
-//! clean shutdown, realtime set-up, loop timing and liveness watchdogs.
+//! clean shutdown, realtime set-up, loop timing, liveness watchdogs and systemd's notify protocol
+//! ([`SystemdNotify`]: READY once the ports are open, keep-alives while the loop beats).
 //!
 //! A process's `main` is a thin loop: parse [`CommonArgs`] plus its own flags, load its config,
 //! call [`init`], open its ports on a [`crate::Bus`], then loop until [`shutdown_requested`].
@@ -9,6 +10,7 @@ mod config;
 mod faults;
 mod logging;
 mod realtime;
+mod sdnotify;
 mod shutdown;
 mod timing;
 mod watchdog;
@@ -18,6 +20,7 @@ pub use config::{load_config, ConfigError};
 pub use faults::BusFaults;
 pub use logging::{init_logging, LogGuard, RateLimiter};
 pub use realtime::{apply_realtime, RealtimeSettings};
+pub use sdnotify::{keep_alive_period, Heartbeat, SystemdNotify};
 pub use shutdown::{install_shutdown_handler, request_shutdown, shutdown_requested};
 pub use timing::{sleep_until_ns, JitterWindow, PeriodicTimer};
 pub use watchdog::Watchdog;
