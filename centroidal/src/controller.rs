@@ -108,8 +108,10 @@ pub struct Locomotion {
     model: Model,
     data: Data,
     map: MotorMap,
-    mpc: ConvexMpc,
-    iqp: InstantQp,
+    /// The Convex MPC (its settings may be changed between ticks).
+    pub mpc: ConvexMpc,
+    /// The Instant QP (its settings may be changed between ticks).
+    pub iqp: InstantQp,
     com_offset_b: Vector3<f64>,
     nominal_b: [Vector3<f64>; NUM_LEGS],
     start: Option<(Vector3<f64>, f64)>,
