@@ -117,8 +117,10 @@ impl<M: Copy, const NX: usize, const NU: usize> RolloutBuffer<M, NX, NU> {
     /// Allocates a buffer for `shape`.
     pub fn new(shape: &RolloutShape, t0: f64, dt: f64, mode: M) -> Self {
         let n = shape.knots;
+        let mut traj = Trajectory::new(n, t0, dt, mode, shape.max_events_per_step);
+        traj.reserve_trace(shape.substeps);
         Self {
-            traj: Trajectory::new(n, t0, dt, mode, shape.max_events_per_step),
+            traj,
             event_substeps: (0..n).map(|_| Vec::with_capacity(shape.max_events_per_step)).collect(),
             forces_per_knot: shape.forces_per_knot,
             contact_forces: vec![0.0; n * shape.forces_per_knot],
@@ -136,6 +138,16 @@ impl<M: Copy, const NX: usize, const NU: usize> RolloutBuffer<M, NX, NU> {
         self.traj.transitions_before[k] = transitions;
         self.traj.events[k].clear();
         self.event_substeps[k].clear();
+    }
+    /// Records the state at the start of substep j of knot k and the policy's input there
+    /// (into `traj.trace`, when it was sized for substeps).
+    pub fn record_substep(&mut self, k: usize, j: usize, x: &State<NX>, u: &crate::system::Input<NU>) {
+        let t = &mut self.traj.trace;
+        let i = k * t.substeps + j;
+        if t.substeps > 1 && i < t.xs.len() {
+            t.xs[i] = *x;
+            t.us[i] = *u;
+        }
     }
     /// Records an event inside step k at `substep`.
     pub fn push_event(&mut self, k: usize, substep: usize, event: Event<M, NX>) {
@@ -227,8 +239,9 @@ where
     /// [`LinearPolicy::evaluate`]) with the current state, mode and number of events so far,
     /// hold that input over the substep, and record knots with [`RolloutBuffer::begin_knot`] /
     /// [`RolloutBuffer::finish`], the input of substep 0 in `out.traj.us[k]` and its gain knot
-    /// in `out.gain_knots[k]`, and events with [`RolloutBuffer::push_event`]. Must not
-    /// allocate (the buffers are sized) and must be deterministic.
+    /// in `out.gain_knots[k]`, every substep's state and input with
+    /// [`RolloutBuffer::record_substep`], and events with [`RolloutBuffer::push_event`]. Must
+    /// not allocate (the buffers are sized) and must be deterministic.
     fn rollout<S>(
         &self,
         spec: &RolloutSpec<M, NX>,

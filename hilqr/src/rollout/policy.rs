@@ -89,9 +89,11 @@ where
         }
     }
 
-    /// û at one substep. Between knots the base state is interpolated on the manifold along
-    /// the base's own step when that step has no event and no extension is in use; otherwise
-    /// the knot's (or the extension's) state is held.
+    /// û at one substep. Between knots the base's recorded substep state and input are used
+    /// when the base has a [`crate::trajectory::SubstepTrace`] for this substep count;
+    /// otherwise the base state is interpolated on the manifold along the base's own step when
+    /// that step has no event and no extension is in use, or the knot's (or the extension's)
+    /// state is held.
     pub fn input(&self, scratch: &mut PolicyScratch<S::Mode, S::Data, NX>, q: &PolicyQuery<S::Mode, NX>) -> Input<NU> {
         self.evaluate(scratch, q).u
     }
@@ -106,13 +108,21 @@ where
         let rule = if scratch.extensions_ok { self.rule } else { ExtensionRule::None };
         let src = scratch.ext.source(rule, self.traj, k, q.mode, q.transitions);
         let g = scratch.ext.gain_knot(src, k, n);
-        let mut x_ref = scratch.ext.state(self.system, &mut scratch.data, self.integrator, self.traj, src, k);
-        if q.substep > 0 && q.substeps > 1 && src == ReferenceSource::Knot && self.traj.events[k].is_empty() {
-            let s = q.substep as f64 / q.substeps as f64;
-            let d = self.system.difference(&x_ref, &self.traj.xs[k + 1]);
-            x_ref = self.system.integrate(&x_ref, &(d * s));
-        }
-        let u = self.traj.us[g] + self.gains.k[g] * self.alpha + self.gains.K[g] * self.system.difference(&x_ref, &q.x);
+        let traced = if src == ReferenceSource::Knot && q.substeps == self.traj.trace.substeps { self.traj.trace.at(k, q.substep, &self.traj.xs[k]) } else { None };
+        let (x_ref, u_base) = match traced {
+            // The base's own substep: what its rollout did there.
+            Some((x, u)) => (*x, *u),
+            None => {
+                let mut x_ref = scratch.ext.state(self.system, &mut scratch.data, self.integrator, self.traj, src, k);
+                if q.substep > 0 && q.substeps > 1 && src == ReferenceSource::Knot && self.traj.events[k].is_empty() {
+                    let s = q.substep as f64 / q.substeps as f64;
+                    let d = self.system.difference(&x_ref, &self.traj.xs[k + 1]);
+                    x_ref = self.system.integrate(&x_ref, &(d * s));
+                }
+                (x_ref, self.traj.us[g])
+            }
+        };
+        let u = u_base + self.gains.k[g] * self.alpha + self.gains.K[g] * self.system.difference(&x_ref, &q.x);
         PolicyOutput { u, x_ref, gain_knot: g }
     }
 }

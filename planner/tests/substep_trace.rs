@@ -1,0 +1,41 @@
+//! With the policy re-evaluated at every simulator substep, the α = 0 candidate of the next
+//! line search (the iterate followed with the new gains) must reproduce the iterate: the policy
+//! compares against the iterate's recorded substep states and starts from its recorded inputs.
+//! Interpolating between knots instead misses it (measured: max ‖δx‖ 0.27).
+
+use dynamics::StanceSet;
+use hilqr::rollout::{BatchRollout, Candidate, PolicyBatch, PolicyScratch, RolloutShape, RolloutSlot, RolloutSpec};
+use hilqr::HybridSystem;
+use planner::{ProblemSettings, StandProblem, A1};
+use robot::NQ;
+use std::sync::Arc;
+
+#[test]
+fn the_zero_step_candidate_reproduces_the_iterate_at_every_knot() {
+    let a1 = A1::a1().unwrap();
+    let pool = Arc::new(rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap());
+    let mut settings = ProblemSettings { max_iterations: 2, ..ProblemSettings::default() };
+    // Pure torque, so that nothing but the policy's reference decides the α = 0 rollout.
+    settings.rollout.motor_split = false;
+    let mut p = StandProblem::new(&a1, &settings, Some(Arc::clone(&pool))).unwrap();
+    let mut x0 = p.stand.x;
+    x0[NQ + 1] = 0.3;
+    p.solve(&x0, StanceSet::ALL4).unwrap();
+    p.solver.compute_gains().unwrap(); // new gains, different from those that made the iterate
+    let traj = p.solver.trajectory().clone();
+    assert_eq!(traj.trace.substeps, 10, "the iterate carries its substep trace");
+    let gains = p.solver.gains().clone();
+    let st = p.solver.settings;
+    let engine = p.solver.rollout_engine();
+    let n = traj.horizon();
+    let shape = RolloutShape { knots: n, substeps: st.substeps, max_events_per_step: 16, forces_per_knot: engine.forces_per_knot() };
+    let mut slots = vec![RolloutSlot::new(&shape, PolicyScratch::new(a1.create_data(), 64, n), engine.create_workspace(&shape), StanceSet::ALL4)];
+    let candidates = [Candidate::Step(0.0)];
+    let batch = PolicyBatch { system: &a1, integrator: &st.integrator, rule: st.extension, iterate: (&traj, &gains, 7), reference: None, candidates: &candidates };
+    let spec = RolloutSpec { t0: 0.0, dt: traj.dt, substeps: st.substeps, x0, mode0: StanceSet::ALL4 };
+    engine.rollout_batch(Some(&pool), &spec, &batch, &mut slots);
+    let out = &slots[0].buffer.traj;
+    for k in 0..=n {
+        assert_eq!(out.xs[k], traj.xs[k], "knot {k}");
+    }
+}
