@@ -230,11 +230,11 @@ pub fn generate(stack: &StackSpec, source: &str) -> Vec<UnitFile> {
     let mut files: Vec<UnitFile> = stack.processes.iter().map(|p| UnitFile { name: format!("{}.service", unit_base(stack, p)), text: service_unit(stack, p, source) }).collect();
     files.push(UnitFile { name: target_name(stack), text: target_unit(stack, source) });
     files.push(UnitFile {
-        name: format!("sysusers.d/{}.conf", s.unit_prefix),
+        name: format!("sysusers.d/{}.conf", s.user),
         text: format!("# The one system user of the hilqr stack (iceoryx2's files are 0600).\nu {} - \"hilqr control stack\" {} -\n", s.user, s.state_dir),
     });
     files.push(UnitFile {
-        name: format!("tmpfiles.d/{}.conf", s.unit_prefix),
+        name: format!("tmpfiles.d/{}.conf", s.user),
         text: format!("# iceoryx2's root path (services, nodes, event sockets) for every hilqr stack; shared memory stays in /dev/shm.\nd {} 0750 {u} {u} -\nd {}/iox2 0700 {u} {u} -\n", s.run_dir, s.run_dir, u = s.user),
     });
     files.push(UnitFile {
@@ -386,9 +386,9 @@ mod tests {
     fn arguments_are_expanded_to_the_installation_and_quoted() {
         let s = StackSpec::parse(crate::DEFAULT_STACK).unwrap();
         let files = generate(&s, "x");
-        let sim = file(&files, "hilqr-sim-bridge@.service");
+        let sim = file(&files, "hilqr-sim-sim-bridge@.service");
         assert_eq!(values(sim, "Service", "ExecStart"), ["/usr/local/bin/sim_bridge --clock lock-step --scenario /usr/local/share/hilqr/sim_bridge/scenarios/push_lateral_0p5.toml --prefix %i"]);
-        let rec = file(&files, "hilqr-recorder@.service");
+        let rec = file(&files, "hilqr-sim-recorder@.service");
         assert_eq!(values(rec, "Service", "ExecStart"), ["/usr/local/bin/record capture --out /var/lib/hilqr/%i/run.mcap --prefix %i"]);
         assert_eq!(quote("a b\"c"), "\"a b\\\"c\"");
     }

@@ -32,6 +32,8 @@ fn main() {
     let beat = sd.heartbeat();
     let start = monotonic_ns();
     let mut lat_us: Vec<f64> = Vec::with_capacity(1 << 16);
+    // Sequence number of the first sample received (0: nothing published before it was missed).
+    let mut first_seq: Option<u64> = None;
     while !shutdown_requested() {
         if a.crash_after_ms.is_some_and(|ms| monotonic_ns() - start > ms * 1_000_000) {
             eprintln!("demo_listener: crashing on purpose");
@@ -47,6 +49,7 @@ fn main() {
         let _ = sub.wait(Duration::from_millis(100));
         while let Some(s) = sub.receive().expect("receive") {
             let now = monotonic_ns();
+            first_seq.get_or_insert(s.header.seq);
             if lat_us.len() < lat_us.capacity() {
                 lat_us.push((now - s.header.stamp_ns) as f64 / 1e3);
             }
@@ -60,8 +63,9 @@ fn main() {
     let st = sub.stats();
     info!(received = st.received, lost = st.lost, "stopping");
     println!(
-        "HILQR_SUMMARY {{\"received\":{},\"lost\":{},\"invalid\":{},\"latency_p50_us\":{:.1},\"latency_p99_us\":{:.1}}}",
+        "HILQR_SUMMARY {{\"received\":{},\"first_seq\":{},\"lost\":{},\"invalid\":{},\"latency_p50_us\":{:.1},\"latency_p99_us\":{:.1}}}",
         st.received,
+        first_seq.map_or("null".to_string(), |s| s.to_string()),
         st.lost,
         st.invalid,
         p(0.5),
