@@ -58,7 +58,7 @@ fn one_iteration_allocates_nothing() {
     let mut slots: Vec<_> = candidates.iter().map(|_| RolloutSlot::new(&shape, PolicyScratch::new(a1.create_data(), st.max_segments, n), engine.create_workspace(&shape), StanceSet::ALL4)).collect();
     let gains = p.solver.gains().clone();
     let spec = RolloutSpec { t0: 0.0, dt: traj.dt, substeps: st.substeps, x0, mode0: StanceSet::ALL4 };
-    let mut run = |tag: u64, slots: &mut [_]| {
+    let run = |tag: u64, slots: &mut [_]| {
         let batch = PolicyBatch { system: &a1, integrator: &st.integrator, rule: st.extension, iterate: (&traj, &gains, tag), reference: Some((&rc.traj, &rc.gains, tag + 1)), candidates: &candidates };
         engine.rollout_batch(Some(&pool), &spec, &batch, slots);
     };
@@ -71,7 +71,6 @@ fn one_iteration_allocates_nothing() {
     ON.store(false, Ordering::SeqCst);
     let rollout_allocs = COUNT.swap(0, Ordering::SeqCst);
     assert!(slots.iter().all(|s| s.status.is_ok()), "{:?}", slots.iter().map(|s| &s.status).collect::<Vec<_>>());
-    drop(run);
     p.solver.compute_gains().unwrap(); // warm-up
     ON.store(true, Ordering::SeqCst);
     p.solver.compute_gains().unwrap();
