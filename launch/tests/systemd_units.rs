@@ -91,3 +91,32 @@ fn every_generated_service_is_under_the_exposure_threshold() {
         let _ = std::fs::remove_dir_all(&dir);
     }
 }
+
+#[test]
+fn the_user_and_the_iceoryx2_root_are_created_by_sysusers_and_tmpfiles() {
+    let tool = |name: &str| Command::new("sh").args(["-c", &format!("command -v {name}")]).output().ok().filter(|o| o.status.success()).map(|_| name.to_string());
+    let (Some(sysusers), Some(tmpfiles)) = (tool("systemd-sysusers"), tool("systemd-tmpfiles")) else {
+        println!("SKIPPED: systemd-sysusers / systemd-tmpfiles not found");
+        return;
+    };
+    // SAFETY: geteuid has no preconditions.
+    if unsafe { libc::geteuid() } != 0 {
+        println!("SKIPPED: systemd-tmpfiles --root needs root to chown");
+        return;
+    }
+    let (dir, _) = generate("robot", "tmpfiles");
+    let root = dir.join("root");
+    std::fs::create_dir_all(root.join("etc")).unwrap();
+    let run = |exe: &str, file: &str| {
+        let o = Command::new(exe).arg(format!("--root={}", root.display())).args(["--create"].iter().filter(|_| exe.ends_with("tmpfiles"))).arg(dir.join(file)).output().unwrap();
+        assert!(o.status.success(), "{exe} {file}: {}", String::from_utf8_lossy(&o.stderr));
+    };
+    run(&sysusers, "sysusers.d/hilqr.conf");
+    run(&tmpfiles, "tmpfiles.d/hilqr.conf");
+    let passwd = std::fs::read_to_string(root.join("etc/passwd")).unwrap();
+    let uid: u32 = passwd.lines().find(|l| l.starts_with("hilqr:")).expect("user hilqr").split(':').nth(2).unwrap().parse().unwrap();
+    use std::os::unix::fs::MetadataExt;
+    let m = std::fs::metadata(root.join("run/hilqr/iox2")).expect("/run/hilqr/iox2 created");
+    assert_eq!((m.uid(), m.mode() & 0o777), (uid, 0o700), "iceoryx2 root owned by the stack's user, 0700");
+    let _ = std::fs::remove_dir_all(&dir);
+}
