@@ -87,6 +87,10 @@ pub struct Stats {
     pub failures: u64,
     /// Whether the stand fallback latched.
     pub fallback: bool,
+    /// Wall time of the last solve's set-up (reference, condensing, QP data), ns; 0 if none ran this tick.
+    pub last_build_ns: u64,
+    /// Wall time of the last solve's QP (clarabel set-up and iterations), ns; 0 if none ran this tick.
+    pub last_qp_ns: u64,
 }
 
 /// The controller.
@@ -124,6 +128,7 @@ pub struct Locomotion {
     in_swing: [bool; NUM_LEGS],
     xref: [SVector<f64, NX>; MAX_HORIZON],
     table: [u8; MAX_HORIZON],
+    gravity: DVector<f64>,
 }
 
 fn wrap(a: f64) -> f64 {
@@ -166,6 +171,7 @@ impl Locomotion {
             in_swing: [false; NUM_LEGS],
             xref: [SVector::zeros(); MAX_HORIZON],
             table: [0; MAX_HORIZON],
+            gravity: DVector::zeros(model.nv),
             model,
             data,
             map,
@@ -182,6 +188,7 @@ impl Locomotion {
     /// base velocity in base axes), `sensed` the feet in contact (bit i = SDK leg i).
     pub fn step(&mut self, t: f64, q: &DVector<f64>, v: &DVector<f64>, sensed: u8) -> Command {
         self.tick += 1;
+        (self.stats.last_build_ns, self.stats.last_qp_ns) = (0, 0);
         if self.stats.fallback {
             return Self::stand_command();
         }
@@ -222,7 +229,7 @@ impl Locomotion {
         let clamp = if lead.norm() > self.s.max_pos_error { lead * (self.s.max_pos_error / lead.norm()) - lead } else { Vector3::zeros() };
 
         // Gravity first: its RNEA pass reuses the kinematics that foot_kinematics then refills.
-        let gravity = dynamics::gravity_torques(&self.model, &mut self.data, q)?.clone_owned();
+        self.gravity.copy_from(dynamics::gravity_torques(&self.model, &mut self.data, q)?);
         dynamics::foot_kinematics(&self.model, &mut self.data, q, v)?;
         let feet_p: [Vector3<f64>; 4] = std::array::from_fn(|i| self.data.feet.position[i]);
         let feet_v: [Vector3<f64>; 4] = std::array::from_fn(|i| self.data.feet.velocity[i]);
@@ -274,7 +281,13 @@ impl Locomotion {
                 let target = BodyTarget { p: p_des(&self.gait, t) + clamp, v: vd_now, yaw: yaw0 };
                 let b = self.iqp.desired_wrench(&x, &target);
                 self.stats.solves += 1;
-                Some(self.iqp.build(&b, &lever, stance).and_then(|_| self.iqp.solve()))
+                let t0 = std::time::Instant::now();
+                let built = self.iqp.build(&b, &lever, stance);
+                let t1 = std::time::Instant::now();
+                let r = built.and_then(|_| self.iqp.solve());
+                self.stats.last_build_ns = (t1 - t0).as_nanos() as u64;
+                self.stats.last_qp_ns = t1.elapsed().as_nanos() as u64;
+                Some(r)
             }
             PlannerKind::ConvexMpc => {
                 let every = (self.s.mpc.dt / self.s.dt).round().max(1.0) as u64;
@@ -297,7 +310,12 @@ impl Locomotion {
                         self.table[k] = if k == 0 { stance } else { self.gait.stance_mask(t + (k as f64 + 0.5) * dt) };
                     }
                     self.stats.solves += 1;
-                    let r = self.mpc.build(&x0, &self.xref[..n], &self.table[..n], yaw, &lever).and_then(|_| self.mpc.solve());
+                    let t0 = std::time::Instant::now();
+                    let built = self.mpc.build(&x0, &self.xref[..n], &self.table[..n], yaw, &lever);
+                    let t1 = std::time::Instant::now();
+                    let r = built.and_then(|_| self.mpc.solve());
+                    self.stats.last_build_ns = (t1 - t0).as_nanos() as u64;
+                    self.stats.last_qp_ns = t1.elapsed().as_nanos() as u64;
                     Some(r)
                 } else {
                     None
@@ -328,6 +346,6 @@ impl Locomotion {
             }
         }
         let jac = &self.data.feet.jacobian;
-        Ok(leg_torques(&self.map, jac, &feet_p, &feet_v, &gravity, &tasks, &self.s.legs))
+        Ok(leg_torques(&self.map, jac, &feet_p, &feet_v, &self.gravity, &tasks, &self.s.legs))
     }
 }

@@ -163,18 +163,7 @@ impl InstantQp {
             self.qp.g[p] = -2.0 * (atsb + s.beta * self.f_prev[self.feet[p / 3]][p % 3]);
         }
         for c in 0..self.nfeet {
-            let (row, col) = (6 * c, 3 * c);
-            let cm = &mut self.qp.c;
-            cm[(row, col + 2)] = 1.0;
-            self.qp.d[row] = s.f_max;
-            cm[(row + 1, col + 2)] = -1.0;
-            self.qp.d[row + 1] = -s.f_min;
-            for (k, axis) in [(2, 0), (4, 1)] {
-                cm[(row + k, col + axis)] = 1.0;
-                cm[(row + k, col + 2)] = -s.mu;
-                cm[(row + k + 1, col + axis)] = -1.0;
-                cm[(row + k + 1, col + 2)] = -s.mu;
-            }
+            self.qp.friction_rows(6 * c, 3 * c, s.mu, s.f_min, s.f_max);
         }
         Ok(())
     }

@@ -1,4 +1,4 @@
-//! A dense QP, `min ½ xᵀ H x + gᵀ x  s.t.  C x ≤ d`, solved with clarabel.
+//! A dense QP, `min ½ xᵀ H x + gᵀ x  s.t.  C_eq x = d_eq, C x ≤ d`, solved with clarabel.
 //!
 //! Both baselines' QPs are small and dense (≤ 120 variables), so they are written into
 //! preallocated dense buffers and converted to clarabel's CSC form on each solve. Clarabel has
@@ -7,7 +7,7 @@
 //! buffers are handed to clarabel and taken back, so their capacity is reused.
 
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus};
+use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus, ZeroConeT};
 use nalgebra::{DMatrix, DVector};
 
 use crate::ControlError;
@@ -19,6 +19,8 @@ pub struct DenseQp {
     pub n: usize,
     /// Inequality rows in use.
     pub m: usize,
+    /// Equality rows in use (the first `meq` rows of `c` and `d`; the inequalities follow).
+    pub meq: usize,
     /// Hessian (symmetric, the top-left n×n block is used).
     pub h: DMatrix<f64>,
     /// Linear cost (first n entries used).
@@ -47,6 +49,7 @@ impl DenseQp {
         Self {
             n: 0,
             m: 0,
+            meq: 0,
             h: DMatrix::zeros(n_max, n_max),
             g: DVector::zeros(n_max),
             c: DMatrix::zeros(m_max, n_max),
@@ -64,13 +67,20 @@ impl DenseQp {
         }
     }
 
-    /// Starts a problem of `n` variables and `m` rows with zeroed data.
+    /// Starts a problem of `n` variables and `m` inequality rows with zeroed data.
     pub fn reset(&mut self, n: usize, m: usize) -> Result<(), ControlError> {
-        if n > self.h.nrows() || m > self.c.nrows() {
-            return Err(ControlError::QpTooLarge { n, m });
+        self.reset_with_equalities(n, 0, m)
+    }
+
+    /// Starts a problem of `n` variables, `meq` equality rows (first) and `m` inequality rows.
+    pub fn reset_with_equalities(&mut self, n: usize, meq: usize, m: usize) -> Result<(), ControlError> {
+        if n > self.h.nrows() || meq + m > self.c.nrows() {
+            return Err(ControlError::QpTooLarge { n, m: meq + m });
         }
         self.n = n;
+        self.meq = meq;
         self.m = m;
+        let m = meq + m;
         self.h.view_mut((0, 0), (n, n)).fill(0.0);
         self.g.rows_mut(0, n).fill(0.0);
         self.c.view_mut((0, 0), (m, n)).fill(0.0);
@@ -82,7 +92,7 @@ impl DenseQp {
     /// Fails (never panics) on non-finite data, a clarabel setup error, or any status other
     /// than solved / almost solved, and on a non-finite answer.
     pub fn solve(&mut self) -> Result<(), ControlError> {
-        let (n, m) = (self.n, self.m);
+        let (n, m) = (self.n, self.meq + self.m);
         let finite = self.h.view((0, 0), (n, n)).iter().all(|v| v.is_finite())
             && self.g.rows(0, n).iter().all(|v| v.is_finite())
             && self.c.view((0, 0), (m, n)).iter().all(|v| v.is_finite())
@@ -126,7 +136,7 @@ impl DenseQp {
 
         let p = CscMatrix::new(n, n, std::mem::take(&mut self.p_colptr), std::mem::take(&mut self.p_rowval), std::mem::take(&mut self.p_nzval));
         let a = CscMatrix::new(m, n, std::mem::take(&mut self.a_colptr), std::mem::take(&mut self.a_rowval), std::mem::take(&mut self.a_nzval));
-        let result = Self::run(&p, &self.q, &a, &self.b);
+        let result = Self::run(&p, &self.q, &a, &self.b, self.meq);
         // Take the buffers back so their capacity serves the next solve.
         (self.p_colptr, self.p_rowval, self.p_nzval) = (p.colptr, p.rowval, p.nzval);
         (self.a_colptr, self.a_rowval, self.a_nzval) = (a.colptr, a.rowval, a.nzval);
@@ -139,17 +149,22 @@ impl DenseQp {
         Ok(())
     }
 
-    fn run(p: &CscMatrix<f64>, q: &[f64], a: &CscMatrix<f64>, b: &[f64]) -> Result<(Vec<f64>, u32), ControlError> {
+    fn run(p: &CscMatrix<f64>, q: &[f64], a: &CscMatrix<f64>, b: &[f64], meq: usize) -> Result<(Vec<f64>, u32), ControlError> {
         let settings = DefaultSettingsBuilder::default()
             .verbose(false)
             // Presolve drops rows it deems free; our rows are all finite, keep the pattern exact.
             .presolve_enable(false)
             .max_iter(100)
+            // Refinement polishes each KKT solve beyond what the 1e-8 stopping tolerances need;
+            // off, the MPC's median solve drops by ~15 % (examples/solve_bench.rs) and the status
+            // check below still rejects anything not (almost) solved.
+            .iterative_refinement_enable(false)
             .build()
             .map_err(|_| ControlError::SolverFailed("settings"))?;
-        let cones = [NonnegativeConeT(b.len())];
+        let cones = [ZeroConeT(meq), NonnegativeConeT(b.len() - meq)];
+        let cones = if meq == 0 { &cones[1..] } else { &cones[..] };
         let mut solver =
-            DefaultSolver::new(p, q, a, b, &cones, settings).map_err(|_| ControlError::SolverFailed("setup"))?;
+            DefaultSolver::new(p, q, a, b, cones, settings).map_err(|_| ControlError::SolverFailed("setup"))?;
         solver.solve();
         match solver.solution.status {
             SolverStatus::Solved | SolverStatus::AlmostSolved => Ok((solver.solution.x.clone(), solver.solution.iterations)),
@@ -158,9 +173,27 @@ impl DenseQp {
         }
     }
 
-    /// Largest violation of `C x ≤ d` at `x` (0 when feasible).
+    /// Writes one foot's six rows at `row` on the variable triple at `col`: f_z ≤ f_max,
+    /// −f_z ≤ −f_min and the four faces ±f_x − μ f_z ≤ 0, ±f_y − μ f_z ≤ 0 of the pyramid.
+    pub fn friction_rows(&mut self, row: usize, col: usize, mu: f64, f_min: f64, f_max: f64) {
+        let c = &mut self.c;
+        c[(row, col + 2)] = 1.0;
+        self.d[row] = f_max;
+        c[(row + 1, col + 2)] = -1.0;
+        self.d[row + 1] = -f_min;
+        for (k, axis) in [(2, 0), (4, 1)] {
+            c[(row + k, col + axis)] = 1.0;
+            c[(row + k, col + 2)] = -mu;
+            c[(row + k + 1, col + axis)] = -1.0;
+            c[(row + k + 1, col + 2)] = -mu;
+            self.d[row + k] = 0.0;
+            self.d[row + k + 1] = 0.0;
+        }
+    }
+
+    /// Largest violation of the inequalities `C x ≤ d` at `x` (0 when feasible).
     pub fn max_violation(&self, x: &[f64]) -> f64 {
-        (0..self.m)
+        (self.meq..self.meq + self.m)
             .map(|i| (0..self.n).map(|j| self.c[(i, j)] * x[j]).sum::<f64>() - self.d[i])
             .fold(0.0, f64::max)
     }

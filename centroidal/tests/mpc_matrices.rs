@@ -92,7 +92,7 @@ fn yaw_rotates_the_angular_rate_map() {
 #[test]
 fn cost_and_swing_elimination_follow_the_condensed_form() {
     let dt = 0.03;
-    let s = MpcSettings { dt, horizon: 2, ..Default::default() };
+    let s = MpcSettings { dt, horizon: 2, sparse: false, ..Default::default() };
     let mut mpc = ConvexMpc::new(body(), s);
     let mut x0 = SVector::<f64, NX>::zeros();
     x0[P + 2] = 0.27;
@@ -130,4 +130,36 @@ fn cost_and_swing_elimination_follow_the_condensed_form() {
     // The solved first step pushes only with the stance feet.
     let f = mpc.solve().unwrap();
     assert!(f[1].norm() == 0.0 && f[2].norm() == 0.0 && f[0].z > 0.0 && f[3].z > 0.0);
+}
+
+#[test]
+fn sparse_and_condensed_forms_have_the_same_optimum() {
+    let mut x0 = SVector::<f64, NX>::zeros();
+    x0[P + 2] = 0.27;
+    x0[V] = 0.15;
+    x0[V + 1] = -0.1;
+    x0[W + 2] = 0.2;
+    x0[RPY] = 0.03;
+    x0[G_STATE] = -9.81;
+    let xref: Vec<_> = (0..10)
+        .map(|k| {
+            let mut x = SVector::<f64, NX>::zeros();
+            x[P] = 0.005 * (k + 1) as f64;
+            x[P + 2] = 0.28;
+            x[V] = 0.2;
+            x[G_STATE] = -9.81;
+            x
+        })
+        .collect();
+    let table: Vec<u8> = (0..10).map(|k| if k < 4 { 0b1001 } else if k < 8 { 0b0110 } else { 0b1001 }).collect();
+    let mut u = [vec![0.0; NU * 10], vec![0.0; NU * 10]];
+    for (i, sparse) in [false, true].into_iter().enumerate() {
+        let mut mpc = ConvexMpc::new(body(), MpcSettings { sparse, ..Default::default() });
+        mpc.build(&x0, &xref, &table, 0.1, &feet()).unwrap();
+        mpc.solve().unwrap();
+        mpc.forces_over_horizon(&mut u[i]);
+    }
+    let e = u[0].iter().zip(&u[1]).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    assert!(e < 1e-3, "forces differ by {e} N");
+    assert!(u[0][2] > 20.0, "FR carries weight at step 0: {}", u[0][2]);
 }
