@@ -34,6 +34,11 @@ struct Args {
     /// Output directory of this run (recordings, plots): `{out}` in the stack file.
     #[arg(long)]
     out_dir: Option<PathBuf>,
+    /// Control socket (Unix datagram) for live changes of the running stack: `swap FROM TO`
+    /// (replace a process by an alternative entry of the stack file) or `restart NAME`; each
+    /// command is answered with one JSON datagram to the sender's address.
+    #[arg(long)]
+    control: Option<PathBuf>,
 }
 
 /// `launch systemd`: systemd units for the robot computer from a stack file.
@@ -126,6 +131,7 @@ fn main() {
     };
     let mut stack = StackSpec::parse(&text).unwrap_or_else(|e| fail(&format!("invalid stack file: {e}")));
     // Alternatives (`alternative_to`) are swapped in, never started with their primary.
+    let alternatives: Vec<launch::ProcessSpec> = stack.processes.iter().filter(|p| p.alternative_to.is_some()).cloned().collect();
     stack.processes = stack.launched();
     let prefix = args.prefix.clone().or(stack.prefix.clone()).unwrap_or_else(|| format!("hq_{}_{}", stack.name, std::process::id()));
 
@@ -133,12 +139,16 @@ fn main() {
     std::fs::create_dir_all(&out_dir).unwrap_or_else(|e| fail(&format!("cannot create {}: {e}", out_dir.display())));
     let out = out_dir.display().to_string();
     if !args.no_build {
-        let mut pkgs: Vec<&str> = stack.processes.iter().map(|p| p.package.as_str()).chain(stack.post.iter().map(|p| p.package.as_str())).collect();
+        let mut pkgs: Vec<&str> = stack.processes.iter().chain(&alternatives).map(|p| p.package.as_str()).chain(stack.post.iter().map(|p| p.package.as_str())).collect();
         pkgs.sort_unstable();
         pkgs.dedup();
         binaries::build(&pkgs).unwrap_or_else(|e| fail(&e));
     }
     let paths: Vec<PathBuf> = stack.processes.iter().map(|p| binaries::locate(&p.bin).unwrap_or_else(|e| fail(&e))).collect();
+    let alternatives: Vec<(launch::ProcessSpec, PathBuf)> = alternatives.into_iter().map(|p| {
+        let path = binaries::locate(&p.bin).unwrap_or_else(|e| fail(&e));
+        (p, path)
+    }).collect();
     let post_paths: Vec<PathBuf> = stack.post.iter().map(|p| binaries::locate(&p.bin).unwrap_or_else(|e| fail(&e))).collect();
 
     install_shutdown_handler();
@@ -148,7 +158,13 @@ fn main() {
 
     eprintln!("[launch] stack `{}` on prefix `{prefix}`: {} processes", stack.name, stack.processes.len());
     let start = Instant::now();
-    let mut sup = Supervisor::new(&stack, paths, &prefix, &out);
+    let mut sup = Supervisor::new(&stack, paths, &prefix, &out).with_alternatives(alternatives);
+    let control = args.control.as_ref().map(|p| {
+        let _ = std::fs::remove_file(p);
+        let s = std::os::unix::net::UnixDatagram::bind(p).unwrap_or_else(|e| fail(&format!("cannot bind the control socket {}: {e}", p.display())));
+        s.set_nonblocking(true).expect("non-blocking control socket");
+        s
+    });
     let mut sink = LineSink::default();
     let mut scenario_value = None;
     let outcome = loop {
@@ -160,6 +176,15 @@ fn main() {
         }
         if let Some(o) = sup.poll() {
             break o;
+        }
+        if let Some(c) = &control {
+            let mut buf = [0u8; 512];
+            while let Ok((n, from)) = c.recv_from(&mut buf) {
+                let reply = sup.command(String::from_utf8_lossy(&buf[..n]).trim());
+                if let Some(path) = from.as_pathname() {
+                    let _ = c.send_to(reply.to_string().as_bytes(), path);
+                }
+            }
         }
         if let Ok(Some(e)) = events.receive() {
             if stack.scenario.end_on_event && e.kind() == Some(ScenarioEventKind::End) {
@@ -195,6 +220,9 @@ fn main() {
                 post_ok = false;
             }
         }
+    }
+    if let Some(p) = &args.control {
+        let _ = std::fs::remove_file(p);
     }
     let reports = sup.reports();
     let ok = matches!(outcome, Outcome::ScenarioEnd | Outcome::AllExited) && reports.iter().all(|r| !r.failed) && post_ok;

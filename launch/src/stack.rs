@@ -70,6 +70,13 @@ pub struct ProcessSpec {
     /// Whether it talks to the network (the hal's UDP): otherwise the unit gets AF_UNIX only.
     #[serde(default)]
     pub network: bool,
+    /// Live swap / restart by `launch --control` with this process coming in: 0 (the default) is
+    /// stop-before-start; above 0, make-before-break: it starts while the old one still runs,
+    /// which is stopped this many ms later (its start-up to the first sample). Only for processes
+    /// whose topics allow two publishers (`Trajectory`, `EstimatedState`, `LowCmd`; never a
+    /// `LowState` publisher, which allows one).
+    #[serde(default)]
+    pub swap_overlap_ms: f64,
 }
 
 fn default_max_restarts() -> u32 {

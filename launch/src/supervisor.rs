@@ -83,6 +83,8 @@ pub struct Supervisor {
     /// Receives children's output lines.
     pub lines: mpsc::Receiver<ChildLine>,
     start: Instant,
+    /// Entries not running now that can be swapped in (`alternative_to`, and swapped-out ones).
+    alternatives: Vec<(ProcessSpec, PathBuf)>,
 }
 
 impl Supervisor {
@@ -96,7 +98,117 @@ impl Supervisor {
             .zip(paths)
             .map(|(spec, path)| Running { spec, path, child: None, readers: Vec::new(), restarts: 0, last_status: None, started: false, failed: false })
             .collect();
-        Self { procs, prefix: prefix.to_string(), out_dir: out_dir.to_string(), lines_tx, lines, start: Instant::now() }
+        Self { procs, prefix: prefix.to_string(), out_dir: out_dir.to_string(), lines_tx, lines, start: Instant::now(), alternatives: Vec::new() }
+    }
+
+    /// Entries that `swap` may start in place of a running process (binary paths located).
+    pub fn with_alternatives(mut self, alternatives: Vec<(ProcessSpec, PathBuf)>) -> Self {
+        self.alternatives = alternatives;
+        self
+    }
+
+    /// Stop one running process: SIGTERM, SIGKILL after `grace`; its output readers are joined.
+    fn stop_slot(&mut self, slot: usize, grace: Duration) {
+        let p = &mut self.procs[slot];
+        if let Some(mut c) = p.child.take() {
+            // SAFETY: kill(2) on our own child's pid, not yet reaped (we hold its Child).
+            unsafe { libc::kill(c.id() as i32, libc::SIGTERM) };
+            let deadline = Instant::now() + grace;
+            let status = loop {
+                if let Ok(Some(s)) = c.try_wait() {
+                    break s;
+                }
+                if Instant::now() > deadline {
+                    eprintln!("[launch] {} did not stop within {grace:?}; killing it", p.spec.name);
+                    let _ = c.kill();
+                    break c.wait().expect("wait after kill");
+                }
+                std::thread::sleep(Duration::from_millis(1));
+            };
+            p.last_status = Some(status);
+        }
+        for r in p.readers.drain(..) {
+            let _ = r.join();
+        }
+    }
+
+    /// Replace the running process `from` by the entry `to` (an alternative of the same process).
+    /// With `to.swap_overlap_ms == 0`, **stop-before-start**: `from` gets SIGTERM and is reaped,
+    /// then `to` starts (never two publishers: required for `LowState`, which allows one). Above
+    /// 0, **make-before-break**: `to` starts first and `from` is stopped `swap_overlap_ms` later,
+    /// so `to`'s start-up (node, ports, its first computation) is hidden; the consumers take the
+    /// latest sample of either publisher meanwhile. Returns what happened, with the times.
+    pub fn swap(&mut self, from: &str, to: &str) -> Result<serde_json::Value, String> {
+        let slot = self.procs.iter().position(|p| p.spec.name == from && p.child.is_some()).ok_or_else(|| format!("`{from}` is not running"))?;
+        let group = |s: &ProcessSpec| s.alternative_to.clone().unwrap_or_else(|| s.name.clone());
+        let ai = self.alternatives.iter().position(|(s, _)| s.name == to).ok_or_else(|| format!("`{to}` is not a stopped entry of the stack"))?;
+        if group(&self.alternatives[ai].0) != group(&self.procs[slot].spec) {
+            return Err(format!("`{to}` is not an alternative of `{from}`"));
+        }
+        let (spec, path) = self.alternatives.remove(ai);
+        let overlap = spec.swap_overlap_ms;
+        let incoming = Running { spec, path, child: None, readers: Vec::new(), restarts: 0, last_status: None, started: false, failed: false };
+        let r = self.replace(slot, incoming, overlap)?;
+        let old = self.procs.len() - 1;
+        let old = self.procs.remove(old);
+        self.alternatives.push((old.spec, old.path));
+        eprintln!("[launch] swapped {from} -> {to} ({r})");
+        let mut r = r;
+        r["command"] = "swap".into();
+        r["from"] = from.into();
+        r["to"] = to.into();
+        Ok(r)
+    }
+
+    /// Put `incoming` into `slot`; the process it replaces ends up stopped, last in `procs`.
+    fn replace(&mut self, slot: usize, mut incoming: Running, overlap_ms: f64) -> Result<serde_json::Value, String> {
+        let t0 = Instant::now();
+        let mode;
+        if overlap_ms > 0.0 {
+            mode = "make-before-break";
+            Self::spawn(&self.prefix, &self.out_dir, &self.lines_tx, &mut incoming)?;
+            std::thread::sleep(Duration::from_secs_f64(overlap_ms * 1e-3));
+            let outgoing = std::mem::replace(&mut self.procs[slot], incoming);
+            self.procs.push(outgoing);
+            let last = self.procs.len() - 1;
+            self.stop_slot(last, Duration::from_secs(3));
+        } else {
+            mode = "stop-before-start";
+            self.stop_slot(slot, Duration::from_secs(3));
+            Self::spawn(&self.prefix, &self.out_dir, &self.lines_tx, &mut incoming)?;
+            let outgoing = std::mem::replace(&mut self.procs[slot], incoming);
+            self.procs.push(outgoing);
+        }
+        Ok(serde_json::json!({"ok": true, "mode": mode, "overlap_ms": overlap_ms, "took_ms": t0.elapsed().as_secs_f64() * 1e3}))
+    }
+
+    /// Stop and start the running process `name` again (as [`Self::swap`], with its own
+    /// `swap_overlap_ms`).
+    pub fn restart(&mut self, name: &str) -> Result<serde_json::Value, String> {
+        let slot = self.procs.iter().position(|p| p.spec.name == name && p.child.is_some()).ok_or_else(|| format!("`{name}` is not running"))?;
+        let p = &self.procs[slot];
+        let incoming = Running { spec: p.spec.clone(), path: p.path.clone(), child: None, readers: Vec::new(), restarts: p.restarts, last_status: None, started: false, failed: false };
+        let overlap = p.spec.swap_overlap_ms;
+        let mut r = self.replace(slot, incoming, overlap)?;
+        self.procs.pop();
+        eprintln!("[launch] restarted {name} ({r})");
+        r["command"] = "restart".into();
+        r["name"] = name.into();
+        Ok(r)
+    }
+
+    /// Run one control command: `swap FROM TO` or `restart NAME`.
+    pub fn command(&mut self, line: &str) -> serde_json::Value {
+        let words: Vec<&str> = line.split_whitespace().collect();
+        let r = match words.as_slice() {
+            ["swap", from, to] => self.swap(from, to),
+            ["restart", name] => self.restart(name),
+            _ => Err(format!("unknown command `{line}` (swap FROM TO | restart NAME)")),
+        };
+        r.unwrap_or_else(|e| {
+            eprintln!("[launch] control: {e}");
+            serde_json::json!({"ok": false, "error": e})
+        })
     }
 
     fn spawn(prefix: &str, out_dir: &str, tx: &mpsc::Sender<ChildLine>, p: &mut Running) -> Result<(), String> {

@@ -1,0 +1,226 @@
+//! Live changes of a running stack through `launch --control SOCKET` (stop-before-start), on the
+//! simulated A1 in real time: planner A → planner B while standing, estimator → ground-truth relay,
+//! the tracker restarted. The test listens to the topics itself and prints one JSON object per
+//! change with the gap measured (longest silence of `Trajectory`, `EstimatedState`, `LowCmd`
+//! around the change, beside the longest silence before it); the robot must not fall.
+
+use std::os::unix::net::UnixDatagram;
+use std::process::{Command, Stdio};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use msgs::{Bus, EstimatedState, LowCmd, LowState, Trajectory};
+use process_tests::{serial, unique_prefix, ChildGuard};
+
+const LAUNCH: &str = env!("CARGO_BIN_EXE_launch");
+
+/// Arrival times of Trajectory, EstimatedState, LowCmd, and of LowState ticks the bridge damped.
+type Arrivals = Arc<Mutex<[Vec<Instant>; 4]>>;
+
+/// Longest gap between consecutive arrivals inside [from, to] (ms), counting the edges of the
+/// window too (a topic silent for the whole window has a gap of the whole window).
+fn max_gap_ms(times: &[Instant], from: Instant, to: Instant) -> f64 {
+    let mut last = from;
+    let mut gap = Duration::ZERO;
+    for &t in times.iter().filter(|&&t| t >= from && t <= to) {
+        gap = gap.max(t - last);
+        last = t;
+    }
+    gap = gap.max(to.saturating_duration_since(last));
+    gap.as_secs_f64() * 1e3
+}
+
+/// `overlap`: make-before-break time for the estimator and the relay (their start-up to the first
+/// estimate); `tracker_overlap` for the tracker and the planners, whose start-up builds the stand
+/// LQR (about 0.25 s in the dev profile).
+fn stack_text(scenario: &str, overlap: f64, tracker_overlap: f64) -> String {
+    format!(
+        r#"
+name = "swap"
+[scenario]
+end_on_event = true
+timeout_s = 60.0
+[[process]]
+name = "estimator"
+package = "estimator"
+bin = "estimator"
+swap_overlap_ms = {overlap}
+[[process]]
+name = "gt_relay"
+package = "launch"
+bin = "gt_relay"
+alternative_to = "estimator"
+swap_overlap_ms = {overlap}
+[[process]]
+name = "tracker"
+package = "tracker"
+bin = "tracker"
+swap_overlap_ms = {tracker_overlap}
+[[process]]
+name = "planner"
+package = "tracker"
+bin = "tracker_test_planner"
+args = ["--amplitude", "0.0", "--sway-s", "1e9"]
+swap_overlap_ms = {tracker_overlap}
+[[process]]
+name = "planner_b"
+package = "tracker"
+bin = "tracker_test_planner"
+args = ["--amplitude", "0.005", "--period-s", "2.0", "--sway-s", "1e9"]
+alternative_to = "planner"
+swap_overlap_ms = {tracker_overlap}
+[[process]]
+name = "sim_bridge"
+package = "sim_bridge"
+bin = "sim_bridge"
+args = ["--clock", "real-time", "--scenario", "{scenario}"]
+start_delay_s = 1.5
+"#
+    )
+}
+
+/// Run the stack, make the three changes, return one JSON per change, the launcher's summary and
+/// its stderr (every child's log).
+fn run_swaps(tag: &str, overlap: f64, tracker_overlap: f64) -> (Vec<serde_json::Value>, serde_json::Value, String) {
+    let prefix = unique_prefix(tag);
+    let tmp = std::env::temp_dir().join(&prefix);
+    std::fs::create_dir_all(&tmp).unwrap();
+    let stand = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../sim_bridge/scenarios/stand.toml")).unwrap();
+    let scenario = tmp.join("stand_6s.toml");
+    std::fs::write(&scenario, stand.replace("duration-s = 10.0", "duration-s = 6.0")).unwrap();
+    let stack = tmp.join("swap.toml");
+    std::fs::write(&stack, stack_text(scenario.to_str().unwrap(), overlap, tracker_overlap)).unwrap();
+    let control = tmp.join("control.sock");
+    let me = tmp.join("test.sock");
+    let sock = UnixDatagram::bind(&me).unwrap();
+    sock.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+
+    // The test's own subscribers: arrival times of each topic.
+    let arrivals: Arrivals = Arc::new(Mutex::new([Vec::new(), Vec::new(), Vec::new(), Vec::new()]));
+    let stop = Arc::new(AtomicBool::new(false));
+    let monitor = {
+        let (arrivals, stop, prefix) = (arrivals.clone(), stop.clone(), prefix.clone());
+        std::thread::spawn(move || {
+            let bus = Bus::new(&prefix, "swap_monitor").unwrap();
+            let mut traj = bus.subscriber::<Trajectory>(8).unwrap();
+            let mut est = bus.subscriber::<EstimatedState>(256).unwrap();
+            let mut cmd = bus.subscriber::<LowCmd>(256).unwrap();
+            let mut state = bus.subscriber::<LowState>(256).unwrap();
+            while !stop.load(Ordering::SeqCst) {
+                let now = Instant::now();
+                let mut a = arrivals.lock().unwrap();
+                while let Ok(Some(_)) = traj.receive_unvalidated() {
+                    a[0].push(now);
+                }
+                while let Ok(Some(_)) = est.receive_unvalidated() {
+                    a[1].push(now);
+                }
+                while let Ok(Some(_)) = cmd.receive_unvalidated() {
+                    a[2].push(now);
+                }
+                while let Ok(Some(ls)) = state.receive_unvalidated() {
+                    if ls.motors[0].motor_mode == robot::wire::MODE_DAMPING {
+                        a[3].push(now);
+                    }
+                }
+                drop(a);
+                std::thread::sleep(Duration::from_micros(200));
+            }
+        })
+    };
+
+    let out_dir = tmp.join("out");
+    let child = ChildGuard::start(
+        Command::new(LAUNCH)
+            .args([stack.to_str().unwrap(), "--no-build", "--json", "--prefix", &prefix, "--control", control.to_str().unwrap(), "--out-dir", out_dir.to_str().unwrap()])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::from(std::fs::File::create(tmp.join("stderr.log")).unwrap())),
+    );
+    // Wait until the robot is under control: LowCmd flowing for 1 s.
+    let t0 = Instant::now();
+    loop {
+        let n = arrivals.lock().unwrap()[2].len();
+        if n > 1000 {
+            break;
+        }
+        assert!(t0.elapsed() < Duration::from_secs(60), "the stack never started commanding the robot");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let mut results = Vec::new();
+    for cmd in ["swap planner planner_b", "swap estimator gt_relay", "restart tracker"] {
+        let before = Instant::now();
+        sock.send_to(cmd.as_bytes(), &control).unwrap();
+        let mut buf = [0u8; 1024];
+        let n = sock.recv(&mut buf).expect("no answer on the control socket");
+        let done = Instant::now();
+        let reply: serde_json::Value = serde_json::from_slice(&buf[..n]).unwrap();
+        assert_eq!(reply["ok"], true, "{cmd}: {reply}");
+        std::thread::sleep(Duration::from_millis(700));
+        let a = arrivals.lock().unwrap();
+        let win = (before - Duration::from_millis(50), done + Duration::from_millis(600));
+        let base = (before - Duration::from_millis(650), before - Duration::from_millis(50));
+        let names = ["trajectory", "estimated_state", "low_cmd"];
+        let mut gaps = serde_json::Map::new();
+        let mut baseline = serde_json::Map::new();
+        for (i, n) in names.iter().enumerate() {
+            gaps.insert(format!("{n}_gap_ms"), max_gap_ms(&a[i], win.0, win.1).into());
+            baseline.insert(format!("{n}_gap_ms"), max_gap_ms(&a[i], base.0, base.1).into());
+        }
+        let damped = a[3].iter().filter(|&&t| t >= win.0 && t <= win.1).count();
+        let r = serde_json::json!({"command": cmd, "reply": reply, "gaps_around_change": gaps, "gaps_in_the_600_ms_before": baseline, "bridge_damped_ticks": damped});
+        println!("{r}");
+        results.push(r);
+    }
+    let (code, out) = child.finish(Duration::from_secs(60));
+    stop.store(true, Ordering::SeqCst);
+    let _ = monitor.join();
+    let summary: serde_json::Value = out.lines().rev().find_map(|l| serde_json::from_str(l).ok()).expect("launch summary");
+    let log = std::fs::read_to_string(tmp.join("stderr.log")).unwrap_or_default();
+    let sim = &summary["summaries"]["sim_bridge"];
+    println!("{}", serde_json::json!({"overlap_ms": overlap, "tracker_overlap_ms": tracker_overlap, "fell": sim["fell"], "outcome": summary["outcome"], "swaps": results}));
+    let _ = std::fs::remove_dir_all(&tmp);
+    assert_eq!(code, Some(0), "{summary}");
+    (results, summary, log)
+}
+
+#[test]
+fn make_before_break_swaps_the_planner_and_estimator_and_restarts_the_tracker_without_a_gap() {
+    let _serial = serial();
+    let (results, summary, log) = run_swaps("swap_mbb", 300.0, 800.0);
+    let sim = &summary["summaries"]["sim_bridge"];
+    assert_eq!(summary["outcome"], "scenario_end", "{summary}");
+    assert_eq!(sim["fell"], false, "the robot fell: {sim}");
+    let gap = |i: usize, k: &str| results[i]["gaps_around_change"][k].as_f64().unwrap();
+    // Planner swap: the tracker's plans keep coming within its planner timeout (100 ms robot time).
+    assert!(gap(0, "trajectory_gap_ms") < 100.0, "{}", results[0]);
+    // Estimator swap: estimates never pause for the tracker's estimator timeout (50 ms): no damping.
+    assert!(gap(1, "estimated_state_gap_ms") < 50.0, "{}", results[1]);
+    // Tracker restart: commands never pause for the bridge's command timeout (50 ms): no damping.
+    assert!(gap(2, "low_cmd_gap_ms") < 50.0, "{}", results[2]);
+    let after_start = log.split("scenario event event=Start").nth(1).unwrap_or("");
+    assert!(!after_start.contains("estimator silent: damping"), "the tracker damped during a swap");
+    for r in &results {
+        assert_eq!(r["bridge_damped_ticks"], 0, "the bridge damped during {r}");
+    }
+}
+
+#[test]
+fn stop_before_start_bridges_the_gap_with_damping_and_says_so() {
+    let _serial = serial();
+    let (results, summary, log) = run_swaps("swap_sbs", 0.0, 0.0);
+    let sim = &summary["summaries"]["sim_bridge"];
+    assert_eq!(summary["outcome"], "scenario_end", "{summary}");
+    assert_eq!(sim["fell"], false, "the robot fell: {sim}");
+    // A gap over a consumer's timeout is bridged by damping: the tracker says so in its log; the
+    // bridge's damped ticks are counted from LowState's motor mode (its log line is once a second
+    // at most and may fall outside a short episode).
+    let gap = |i: usize, k: &str| results[i]["gaps_around_change"][k].as_f64().unwrap();
+    let after_start = log.split("scenario event event=Start").nth(1).unwrap_or("");
+    if gap(1, "estimated_state_gap_ms") > 50.0 {
+        assert!(after_start.contains("estimator silent: damping"), "a {} ms estimate gap without the tracker saying it damps", gap(1, "estimated_state_gap_ms"));
+    }
+    if gap(2, "low_cmd_gap_ms") > 60.0 {
+        assert!(results[2]["bridge_damped_ticks"].as_u64().unwrap() > 0, "a {} ms command gap and the bridge did not damp: {}", gap(2, "low_cmd_gap_ms"), results[2]);
+    }
+}
