@@ -112,9 +112,31 @@ fn damp_main(argv: Vec<String>) {
     eprintln!("[launch damp] sent {sent} damping datagrams (kd {}) to {robot} over {:.1} s", a.kd, a.for_s);
 }
 
+/// `launch ctl --socket PATH swap FROM TO | restart NAME`: one command to a running launcher.
+fn ctl_main(argv: Vec<String>) {
+    let (Some(i), true) = (argv.iter().position(|a| a == "--socket"), argv.len() > 3) else {
+        fail("usage: launch ctl --socket PATH swap FROM TO | restart NAME");
+    };
+    let path = PathBuf::from(argv.get(i + 1).unwrap_or_else(|| fail("--socket needs a path")));
+    let cmd: Vec<&str> = argv.iter().enumerate().filter(|(k, _)| *k != 0 && *k != i && *k != i + 1).map(|(_, a)| a.as_str()).collect();
+    let me = std::env::temp_dir().join(format!("hilqr_ctl_{}.sock", std::process::id()));
+    let _ = std::fs::remove_file(&me);
+    let sock = std::os::unix::net::UnixDatagram::bind(&me).unwrap_or_else(|e| fail(&format!("cannot bind {}: {e}", me.display())));
+    sock.set_read_timeout(Some(Duration::from_secs(10))).expect("timeout");
+    sock.send_to(cmd.join(" ").as_bytes(), &path).unwrap_or_else(|e| fail(&format!("cannot send to {}: {e}", path.display())));
+    let mut buf = [0u8; 2048];
+    let n = sock.recv(&mut buf).unwrap_or_else(|e| fail(&format!("no answer: {e}")));
+    let _ = std::fs::remove_file(&me);
+    let reply = String::from_utf8_lossy(&buf[..n]).into_owned();
+    println!("{reply}");
+    let ok = serde_json::from_str::<serde_json::Value>(&reply).ok().is_some_and(|v| v["ok"] == true);
+    std::process::exit(if ok { 0 } else { 1 });
+}
+
 fn main() {
     let argv: Vec<String> = std::env::args().collect();
     match argv.get(1).map(String::as_str) {
+        Some("ctl") => return ctl_main(argv[1..].to_vec()),
         Some("systemd") => return systemd_main(argv[1..].to_vec()),
         Some("damp") => return damp_main(argv[1..].to_vec()),
         _ => {}

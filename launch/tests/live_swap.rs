@@ -192,8 +192,10 @@ fn make_before_break_swaps_the_planner_and_estimator_and_restarts_the_tracker_wi
     assert_eq!(summary["outcome"], "scenario_end", "{summary}");
     assert_eq!(sim["fell"], false, "the robot fell: {sim}");
     let gap = |i: usize, k: &str| results[i]["gaps_around_change"][k].as_f64().unwrap();
-    // Planner swap: the tracker's plans keep coming within its planner timeout (100 ms robot time).
-    assert!(gap(0, "trajectory_gap_ms") < 100.0, "{}", results[0]);
+    // Planner swap: the plans keep coming; the goal is a gap of at most 20 ms, here beyond
+    // the test planner's own re-planning period (50 ms of robot time, the gap measured before).
+    let natural = results[0]["gaps_in_the_600_ms_before"]["trajectory_gap_ms"].as_f64().unwrap();
+    assert!(gap(0, "trajectory_gap_ms") <= natural + 20.0, "{}", results[0]);
     // Estimator swap: estimates never pause for the tracker's estimator timeout (50 ms): no damping.
     assert!(gap(1, "estimated_state_gap_ms") < 50.0, "{}", results[1]);
     // Tracker restart: commands never pause for the bridge's command timeout (50 ms): no damping.
