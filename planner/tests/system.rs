@@ -117,3 +117,29 @@ fn an_event_driven_drop_lands_when_the_simulator_does() {
     let landed = events.iter().fold(0, |m, e| m | e.to.0);
     assert!(landed.count_ones() >= 3 && events.iter().all(|e| (e.t - t_model).abs() < 1e-9), "the feet land together: {events:?}");
 }
+
+#[test]
+fn a_grazing_touchdown_falls_back_to_the_reset_jacobian() {
+    let (a1, stand) = fixture();
+    let mut data = a1.create_data();
+    // FR and RL stand; FL touches down with its foot on the ground.
+    let from = StanceSet(0b1001);
+    let to = StanceSet(0b1011);
+    let at_speed = |vz: f64| {
+        let mut x = stand.x;
+        x[NQ + 2] = vz; // base moving down at vz, so FL's contact point approaches at ≈ |vz|
+        x
+    };
+    for (vz, grazing) in [(-0.01, true), (-0.3, false)] {
+        let x = at_speed(vz);
+        let xi = a1.saltation_override(&mut data, from, to, 0.0, &x, &stand.u).unwrap();
+        let dr = a1.reset_jacobian(&mut data, from, to, 0.0, &x, &stand.u).dx;
+        let diff = (xi - dr).amax();
+        if grazing {
+            assert_eq!(diff, 0.0, "below 0.05 m/s the map is D_xR");
+        } else {
+            assert!(diff > 1e-3, "a transversal touchdown uses Ξ, not D_xR ({diff})");
+            assert!(xi.iter().all(|v| v.is_finite()));
+        }
+    }
+}
