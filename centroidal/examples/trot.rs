@@ -6,7 +6,8 @@
 //! travel of a foot while in contact, summed per foot as the sim_bridge referee does).
 //!
 //! ```sh
-//! cargo run --release -p centroidal --example trot -- --planner mpc|iqp [--push 0.5 --push-at 5.0] [--json]
+//! cargo run --release -p centroidal --example trot -- --planner mpc|iqp [--push 0.5 --push-at 5.0]
+//!     [--contact actual|schedule] [--duration 10] [--json]
 //! ```
 //! A push is a change of the base's linear velocity (world +y by default), applied before the
 //! step of its tick as `sim::ScenarioRunner` applies a scenario's `[[push]]`.
@@ -40,7 +41,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut sim = Simulator::a1(SimParams::default())?;
     let dt = sim.params().dt;
     let mut state = sim.stand_state(&robot::STAND_POSE, 0.0)?;
-    let settings = Settings::for_planner(planner);
+    let mut settings = Settings::for_planner(planner);
+    // Contact variant: `--contact actual` (sensed contact overrides the schedule where they
+    // disagree) or `--contact schedule` (the schedule is the truth); each planner's default otherwise.
+    match arg("--contact").as_deref() {
+        None => {}
+        Some("actual") => settings.actual_contact = true,
+        Some("schedule") => settings.actual_contact = false,
+        Some(other) => return Err(format!("--contact actual|schedule, not {other}").into()),
+    }
     let mut ctl = Locomotion::new(settings)?;
     let ground = sim.params().contact.ground_height;
 
@@ -115,6 +124,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "{}",
         serde_json::json!({
             "planner": name,
+            "contact": if settings.actual_contact { "actual" } else { "schedule" },
             "duration_s": t_end,
             "push_mps": push,
             "push_at_s": if push != 0.0 { Some(push_at) } else { None },

@@ -51,7 +51,10 @@ impl Default for IqpSettings {
             kp_rot: [400.0, 400.0, 400.0],
             kd_rot: [50.0, 50.0, 50.0],
             max_acc: [3.0, 3.0, 5.0],
-            max_alpha: [40.0, 40.0, 10.0],
+            // unitree_guide clamps at ±40/±40/±10 rad/s²; on this plant that clamp saturated
+            // during a 0.5 m/s lateral push at the start of a stance and the robot rolled over
+            // (4 of 8 push phases fell); twice the clamp survives all 16 phases tried.
+            max_alpha: [80.0, 80.0, 20.0],
             s: [20.0, 20.0, 50.0, 450.0, 450.0, 450.0],
             alpha: 0.001,
             w: [10.0, 10.0, 4.0],
