@@ -144,7 +144,8 @@ impl InstantQp {
             }
         }
         let n = 3 * self.nfeet;
-        self.qp.reset(n, 2 * n)?;
+        let per = DenseQp::friction_row_count(self.s.f_min);
+        self.qp.reset(n, per * self.nfeet)?;
         self.a.fill(0.0);
         for c in 0..self.nfeet {
             let i = self.feet[c];
@@ -166,7 +167,7 @@ impl InstantQp {
             self.qp.g[p] = -2.0 * (atsb + s.beta * self.f_prev[self.feet[p / 3]][p % 3]);
         }
         for c in 0..self.nfeet {
-            self.qp.friction_rows(6 * c, 3 * c, s.mu, s.f_min, s.f_max);
+            self.qp.friction_rows(per * c, 3 * c, s.mu, s.f_min, s.f_max);
         }
         Ok(())
     }

@@ -6,7 +6,7 @@
 //! X = [x_1 … x_N] = Aqp x_0 + Bqp U with Aqp's block k = Ad^(k+1) and Bqp's block (k, j) =
 //! Ad^(k−j) Bd (j ≤ k). Cost Σ‖x_k − x_ref,k‖²_Q + α‖u‖², i.e. H = 2(BqpᵀSBqp + αI),
 //! g = 2BqpᵀS(Aqp x_0 − X_ref). Per stance foot and step: f_min ≤ f_z ≤ f_max and the
-//! four-sided friction pyramid |f_x|, |f_y| ≤ μ f_z.
+//! four-sided friction pyramid |f_x|, |f_y| ≤ μ f_z (five rows when f_min ≤ 0).
 
 use nalgebra::{DMatrix, DVector, SMatrix, SVector, Vector3};
 
@@ -157,7 +157,8 @@ impl ConvexMpc {
             return self.build_sparse(x0, xref, yaw, r);
         }
         self.condense(yaw, r);
-        self.qp.reset(nv, 2 * nv)?;
+        let per = DenseQp::friction_row_count(self.s.f_min);
+        self.qp.reset(nv, per * self.vars.len())?;
         // Reduced input matrix and its row-weighted copy S·Br.
         for (c, &(k, foot)) in self.vars.iter().enumerate() {
             for j in 0..3 {
@@ -184,7 +185,7 @@ impl ConvexMpc {
         }
         self.qp.g.rows_mut(0, nv).gemv_tr(2.0, &sbr, &self.err, 0.0);
         for c in 0..self.vars.len() {
-            self.qp.friction_rows(6 * c, 3 * c, self.s.mu, self.s.f_min, self.s.f_max);
+            self.qp.friction_rows(per * c, 3 * c, self.s.mu, self.s.f_min, self.s.f_max);
         }
         Ok(())
     }
@@ -196,7 +197,8 @@ impl ConvexMpc {
         self.discretise_at(yaw, r);
         let nu = 3 * self.vars.len();
         let meq = NX * n;
-        self.qp.reset_with_equalities(nu + NX * n, meq, 2 * nu)?;
+        let per = DenseQp::friction_row_count(self.s.f_min);
+        self.qp.reset_with_equalities(nu + NX * n, meq, per * self.vars.len())?;
         for i in 0..nu {
             self.qp.h[(i, i)] = 2.0 * self.s.alpha;
         }
@@ -227,7 +229,7 @@ impl ConvexMpc {
                     self.qp.c[(NX * k + i, 3 * c + j)] = -self.bd[(i, 3 * foot + j)];
                 }
             }
-            self.qp.friction_rows(meq + 6 * c, 3 * c, self.s.mu, self.s.f_min, self.s.f_max);
+            self.qp.friction_rows(meq + per * c, 3 * c, self.s.mu, self.s.f_min, self.s.f_max);
         }
         Ok(())
     }

@@ -173,15 +173,18 @@ impl DenseQp {
         }
     }
 
-    /// Writes one foot's six rows at `row` on the variable triple at `col`: f_z ≤ f_max,
-    /// −f_z ≤ −f_min and the four faces ±f_x − μ f_z ≤ 0, ±f_y − μ f_z ≤ 0 of the pyramid.
-    pub fn friction_rows(&mut self, row: usize, col: usize, mu: f64, f_min: f64, f_max: f64) {
+    /// Rows [`DenseQp::friction_rows`] writes per foot: 5, or 6 when `f_min > 0` (with f_min ≤ 0
+    /// the pyramid's faces already imply f_z ≥ 0, MIT's five-row block).
+    pub fn friction_row_count(f_min: f64) -> usize {
+        if f_min > 0.0 { 6 } else { 5 }
+    }
+
+    /// Writes one foot's rows at `row` on the variable triple at `col`: the four faces
+    /// ±f_x − μ f_z ≤ 0, ±f_y − μ f_z ≤ 0 of the pyramid, f_z ≤ f_max and, when f_min > 0,
+    /// −f_z ≤ −f_min. Returns the rows written ([`DenseQp::friction_row_count`]).
+    pub fn friction_rows(&mut self, row: usize, col: usize, mu: f64, f_min: f64, f_max: f64) -> usize {
         let c = &mut self.c;
-        c[(row, col + 2)] = 1.0;
-        self.d[row] = f_max;
-        c[(row + 1, col + 2)] = -1.0;
-        self.d[row + 1] = -f_min;
-        for (k, axis) in [(2, 0), (4, 1)] {
+        for (k, axis) in [(0, 0), (2, 1)] {
             c[(row + k, col + axis)] = 1.0;
             c[(row + k, col + 2)] = -mu;
             c[(row + k + 1, col + axis)] = -1.0;
@@ -189,6 +192,13 @@ impl DenseQp {
             self.d[row + k] = 0.0;
             self.d[row + k + 1] = 0.0;
         }
+        c[(row + 4, col + 2)] = 1.0;
+        self.d[row + 4] = f_max;
+        if f_min > 0.0 {
+            c[(row + 5, col + 2)] = -1.0;
+            self.d[row + 5] = -f_min;
+        }
+        Self::friction_row_count(f_min)
     }
 
     /// Largest violation of the inequalities `C x ≤ d` at `x` (0 when feasible).

@@ -105,8 +105,8 @@ fn cost_and_swing_elimination_follow_the_condensed_form() {
     // Step 0: legs 0 and 3 stand; step 1: all four.
     let table = [0b1001u8, 0b1111];
     mpc.build(&x0, &[xr, xr], &table, 0.0, &feet()).unwrap();
-    // Variables: 2 + 4 feet, 3 forces each; 6 rows each.
-    assert_eq!((mpc.qp.n, mpc.qp.m), (18, 36));
+    // Variables: 2 + 4 feet, 3 forces each; 5 rows each (f_min = 0: the pyramid implies f_z ≥ 0).
+    assert_eq!((mpc.qp.n, mpc.qp.m), (18, 30));
     // H = 2 (BrᵀSBr + αI) and g = 2 BrᵀS(Aqp x0 − Xref) with Br the kept columns of the hand Bqp.
     let cols: Vec<usize> = [0, 1, 2, 9, 10, 11].into_iter().chain(NU..2 * NU).collect();
     let mut bq = DMatrix::zeros(2 * NX, 2 * NU);
