@@ -15,7 +15,11 @@
 //!   w_n·max(0, f_min − f_z)² + w_f·Σ_{t=x,y} max(0, |f_t| − μ f_z)². The value uses the
 //!   rollout's **simulated** mean forces ([`Cost::running_with_forces`]); the expansion is
 //!   Gauss-Newton with the force Jacobians of the model's projected step
-//!   ([`crate::step::knot_forces`]) at the iterate, computed only where a term is active.
+//!   ([`crate::step::knot_forces`]) at the iterate, computed only where a term is active. With
+//!   two or more stance feet, also w_i·‖(I − G⁺G) f‖², the internal forces: G is the grasp map
+//!   of the stance feet about the base (its null space, the forces that make no wrench, does
+//!   not depend on the reference point); the stance model's force null space is otherwise only
+//!   regularised by R (planner.md R2).
 
 use crate::step::knot_forces;
 use crate::system::{A1Data, A1};
@@ -71,6 +75,9 @@ pub struct A1Weights {
     pub friction_coefficient: f64,
     /// Weight of a tangential force outside the pyramid |f_x|, |f_y| ≤ μ f_z (1/N²). Default 0.05.
     pub friction_weight: f64,
+    /// Weight of the internal forces ‖(I − G⁺G) f‖² of the stance feet (1/N²): the part of the
+    /// force distribution that squeezes the ground and makes no wrench on the body. Default 1e-3.
+    pub internal_force_weight: f64,
 }
 
 impl Default for A1Weights {
@@ -93,6 +100,7 @@ impl Default for A1Weights {
             normal_force_weight: 0.05,
             friction_coefficient: 0.6,
             friction_weight: 0.05,
+            internal_force_weight: 1e-3,
         }
     }
 }
@@ -176,23 +184,62 @@ impl A1Cost {
         Self { tracking, weights, leg_of_joint, force_data: Mutex::new(hilqr::HybridSystem::create_data(a1)), dt, force_jacobians: vec![None; horizon] }
     }
 
-    /// The stance-force penalty of a knot in `mode` with mean forces `forces` (12, world).
-    pub fn force_penalty(&self, mode: StanceSet, forces: &[f64]) -> f64 {
+    /// The stance-force penalty of a knot at x in `mode` with mean forces `forces` (12, world).
+    pub fn force_penalty(&self, mode: StanceSet, x: &State, forces: &[f64]) -> f64 {
         if forces.len() < 3 * NUM_LEGS {
             return 0.0;
         }
-        (0..NUM_LEGS)
+        let contact: f64 = (0..NUM_LEGS)
             .filter(|&leg| mode.contains(leg))
             .flat_map(|leg| force_residuals(&self.weights, &forces[3 * leg..3 * leg + 3]))
             .map(|(r, _, w)| w * r * r)
-            .sum()
+            .sum();
+        let internal = match self.internal_projector(mode, x) {
+            Some(p) => {
+                let f = nalgebra::SVector::<f64, 12>::from_column_slice(&forces[..12]);
+                self.weights.internal_force_weight * f.dot(&(p * f))
+            }
+            None => 0.0,
+        };
+        contact + internal
+    }
+
+    /// P = I − G⁺G over the 12 force entries of the stance feet of `mode` at x (swing rows and
+    /// columns zero), or None when the internal-force term is off or fewer than two feet stand.
+    fn internal_projector(&self, mode: StanceSet, x: &State) -> Option<SMatrix<f64, 12, 12>> {
+        if self.weights.internal_force_weight == 0.0 || mode.len() < 2 {
+            return None;
+        }
+        let feet = {
+            let mut data = self.force_data.lock().unwrap_or_else(|e| e.into_inner());
+            data.load(x, &Torques::zeros());
+            let (q, _, _, dd, _) = data.parts_with_scratch();
+            let p = dynamics::foot_positions(self.tracking.system.model(), dd, q).ok()?;
+            [p[0], p[1], p[2], p[3]]
+        };
+        let base = nalgebra::Vector3::new(x[0], x[1], x[2]);
+        let mut g = SMatrix::<f64, 6, 12>::zeros();
+        for leg in (0..NUM_LEGS).filter(|&l| mode.contains(l)) {
+            g.fixed_view_mut::<3, 3>(0, 3 * leg).fill_with_identity();
+            let r = feet[leg] - base;
+            g.fixed_view_mut::<3, 3>(3, 3 * leg).copy_from(&r.cross_matrix());
+        }
+        let g_pinv = g.pseudo_inverse(1e-9).ok()?;
+        let mut p = SMatrix::<f64, 12, 12>::identity() - g_pinv * g;
+        for leg in (0..NUM_LEGS).filter(|&l| !mode.contains(l)) {
+            p.fixed_rows_mut::<3>(3 * leg).fill(0.0);
+            p.fixed_columns_mut::<3>(3 * leg).fill(0.0);
+        }
+        Some(p)
     }
 
     /// Whether any stance-force term is active for a knot in `mode` with `forces`.
     fn force_terms_active(&self, mode: StanceSet, forces: &[f64]) -> bool {
+        let internal = self.weights.internal_force_weight != 0.0 && mode.len() >= 2;
         forces.len() >= 3 * NUM_LEGS
-            && (self.weights.normal_force_weight != 0.0 || self.weights.friction_weight != 0.0)
-            && (0..NUM_LEGS).any(|leg| mode.contains(leg) && force_residuals(&self.weights, &forces[3 * leg..3 * leg + 3]).iter().any(|(r, _, w)| *r > 0.0 && *w > 0.0))
+            && (internal
+                || (self.weights.normal_force_weight != 0.0 || self.weights.friction_weight != 0.0)
+                    && (0..NUM_LEGS).any(|leg| mode.contains(leg) && force_residuals(&self.weights, &forces[3 * leg..3 * leg + 3]).iter().any(|(r, _, w)| *r > 0.0 && *w > 0.0)))
     }
 
     /// The force Jacobians of the projected step at (x, u) in `mode` (None on a model error).
@@ -226,6 +273,18 @@ impl A1Cost {
                 out.luu += grad_u * grad_u.transpose() * (2.0 * w);
                 out.lux += grad_u * grad_x.transpose() * (2.0 * w);
             }
+        }
+        if let Some(p) = self.internal_projector(mode, x) {
+            // w‖P f‖²: gradient 2w Jᵀ P f, Gauss-Newton Hessian 2w Jᵀ P J (P symmetric, idempotent).
+            let w = self.weights.internal_force_weight;
+            let f = nalgebra::SVector::<f64, 12>::from_column_slice(&forces[..12]);
+            let pf = p * f;
+            out.lx += jx.transpose() * pf * (2.0 * w);
+            out.lu += ju.transpose() * pf * (2.0 * w);
+            let (pjx, pju) = (p * jx, p * ju);
+            out.lxx += jx.transpose() * pjx * (2.0 * w);
+            out.luu += ju.transpose() * pju * (2.0 * w);
+            out.lux += ju.transpose() * pjx * (2.0 * w);
         }
     }
 
@@ -288,7 +347,7 @@ impl Cost<StanceSet, NX, NDX, NUM_MOTORS> for A1Cost {
         self.tracking.terminal_expansion_in_mode(x, mode, transitions, out)
     }
     fn running_with_forces(&self, k: usize, x: &State, u: &Torques, mode: StanceSet, transitions: usize, forces: &[f64]) -> f64 {
-        self.running_in_mode(k, x, u, mode, transitions) + self.force_penalty(mode, forces)
+        self.running_in_mode(k, x, u, mode, transitions) + self.force_penalty(mode, x, forces)
     }
     fn running_expansion_with_forces(&self, k: usize, x: &State, u: &Torques, mode: StanceSet, transitions: usize, forces: &[f64], out: &mut RunningExpansion<NDX, NUM_MOTORS>) {
         self.running_expansion_in_mode(k, x, u, mode, transitions, out);
@@ -361,5 +420,36 @@ mod tests {
             let fd = (cost.barrier(&(u + d)) - cost.barrier(&(u - d))) / (2.0 * h);
             assert!((fd - e.lu[j]).abs() < 1e-6, "joint {j}: {fd} vs {}", e.lu[j]);
         }
+    }
+
+    #[test]
+    fn the_internal_force_term_sees_a_squeeze_and_not_a_wrench() {
+        let a1 = A1::a1().unwrap();
+        let stand = Stand::new(&a1, &robot::STAND_POSE).unwrap();
+        let reference = Arc::new(stand.reference(&a1, 10, 0.01).unwrap());
+        let cost = A1Cost::new(&a1, reference, 10, A1Weights::default(), true);
+        let p = cost.internal_projector(StanceSet::ALL4, &stand.x).unwrap();
+        // FR and FL pulled towards each other along the line joining them: no net wrench.
+        let mut data = hilqr::HybridSystem::create_data(&a1);
+        data.load(&stand.x, &Torques::zeros());
+        let feet: Vec<_> = {
+            let (q, _, _, dd, _) = data.parts_with_scratch();
+            dynamics::foot_positions(a1.model(), dd, q).unwrap().iter().copied().collect()
+        };
+        let line = (feet[1] - feet[0]).normalize() * 20.0;
+        let mut squeeze = nalgebra::SVector::<f64, 12>::zeros();
+        squeeze.fixed_rows_mut::<3>(0).copy_from(&line);
+        squeeze.fixed_rows_mut::<3>(3).copy_from(&(-line));
+        assert!((p * squeeze - squeeze).amax() < 1e-9, "a squeeze is internal");
+        let w = cost.weights.internal_force_weight;
+        let penalty = cost.force_penalty(StanceSet::ALL4, &stand.x, squeeze.as_slice()) - cost.force_penalty(StanceSet::ALL4, &stand.x, &[0.0; 12]);
+        assert!(penalty >= w * squeeze.norm_squared() - 1e-9);
+        // Equal vertical support on every foot makes a wrench; only a small part of it is internal.
+        let mut support = nalgebra::SVector::<f64, 12>::zeros();
+        for leg in 0..4 {
+            support[3 * leg + 2] = 30.0;
+        }
+        assert!((p * support).norm() < 0.1 * support.norm(), "support is mostly wrench: {}", (p * support).norm());
+        assert!(cost.internal_projector(StanceSet(0b0001), &stand.x).is_none(), "one foot has no internal forces");
     }
 }

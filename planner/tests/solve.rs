@@ -29,7 +29,7 @@ fn a_lateral_start_at_0p3_m_s_is_brought_back_toward_the_stand_on_four_loaded_fe
     let a1 = A1::a1().unwrap();
     let (r, p) = solve(&a1, 0.3, TransitionLinearization::Saltation, 8, 2);
     let seed = r.history[0].cost;
-    // Measured (release, 2026-12-16): 119.9 → 10.14 in 8 iterations, the first two full steps (α = 1).
+    // Measured (release, 2026-12-16): 115.5 → 10.66 in 8 iterations.
     assert!(r.cost < 0.15 * seed, "cost {} from seed {seed}", r.cost);
     assert!(r.history.iter().filter(|h| h.alpha == 1.0 && h.candidate.is_some()).count() >= 2, "full steps are accepted: {:?}", r.history);
     // The stance-force terms keep every foot loaded; without them the plan unloads FR to 2 N
@@ -50,7 +50,7 @@ fn every_transition_map_lowers_the_cost_after_a_1_m_s_start() {
     let a1 = A1::a1().unwrap();
     for transition in [TransitionLinearization::Saltation, TransitionLinearization::ResetJacobian] {
         let (r, _) = solve(&a1, 1.0, transition, 6, 2);
-        // Measured (release, 2026-12-16): seed 22 262; Ξ 16 791, D_xR 16 579 after 6 iterations.
+        // Measured (release, 2026-12-16): seed 3 797; Ξ 1 462, D_xR 1 672 after 6 iterations.
         assert!(r.cost < 0.85 * r.history[0].cost, "{transition:?}: {} from {}", r.cost, r.history[0].cost);
     }
 }
