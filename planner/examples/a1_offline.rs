@@ -4,7 +4,7 @@
 //! sizes, contact changes in the solution, final state error, solve time; a Hildebrand gait
 //! diagram of each solution beside the target as SVG.
 //!
-//! `cargo run --release -p planner --example a1_offline -- --json [--out-dir DIR] [--velocities 0.3,1.0] [--no-force-terms]`
+//! `cargo run --release -p planner --example a1_offline -- --json [--out-dir DIR] [--velocities 0.3,1.0] [--no-force-terms | --no-contact-terms]`
 
 use clap::Parser;
 use dynamics::StanceSet;
@@ -32,9 +32,12 @@ struct Args {
     /// Rollout threads.
     #[arg(long, default_value_t = 2)]
     threads: usize,
-    /// Switch the stance-force cost terms (minimum normal force, friction pyramid) off.
+    /// Switch the stance-force cost terms (minimum normal force, friction pyramid, internal forces) off.
     #[arg(long)]
     no_force_terms: bool,
+    /// Switch only the minimum normal force and the friction pyramid off (keep the internal-force term).
+    #[arg(long)]
+    no_contact_terms: bool,
 }
 
 const LEGS: [&str; NUM_LEGS] = ["FR", "FL", "RR", "RL"];
@@ -78,7 +81,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ("no_ext", TransitionLinearization::Saltation, ExtensionRule::None),
     ];
     let mut starts = Vec::new();
-    println!("offline HiLQR on the A1: stand target, 50 knots x 10 ms, 1 ms simulator substeps, {} rollout threads, stance-force terms {}", args.threads, if args.no_force_terms { "off" } else { "on" });
+    println!("offline HiLQR on the A1: stand target, 50 knots x 10 ms, 1 ms simulator substeps, {} rollout threads, stance-force terms {}", args.threads, if args.no_force_terms { "off" } else if args.no_contact_terms { "internal only" } else { "on" });
     println!("{:>6} {:>7} {:>17} {:>10} {:>10} {:>5} {:>8} {:>10} {:>9}", "v0", "variant", "status", "seed cost", "cost", "iter", "changes", "final err", "time s");
     for &vy in &args.velocities {
         let mut entry = serde_json::Map::new();
@@ -87,9 +90,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let mut target = None;
         for (name, transition, extension) in variants {
             let mut settings = ProblemSettings { transition, extension, max_iterations: args.max_iterations, ..ProblemSettings::default() };
-            if args.no_force_terms {
+            if args.no_force_terms || args.no_contact_terms {
                 settings.weights.normal_force_weight = 0.0;
                 settings.weights.friction_weight = 0.0;
+            }
+            if args.no_force_terms {
+                settings.weights.internal_force_weight = 0.0;
             }
             let mut problem = StandProblem::new(&a1, &settings, Some(Arc::clone(&pool)))?;
             let mut x0 = problem.stand.x;
@@ -119,6 +125,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     "final_state_error": final_error,
                     "final_dj": report.dj,
                     "solve_time_s": secs,
+                    "contact_masks": traj.modes.iter().map(|m| m.0).collect::<Vec<_>>(),
+                    "final_base_height_m": traj.xs[n][2],
                 }),
             );
             if target.is_none() {
@@ -135,7 +143,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         starts.push(serde_json::Value::Object(entry));
     }
     if args.json {
-        println!("{}", serde_json::json!({ "horizon": 50, "knot_dt_s": 0.01, "substep_ms": 1, "threads": args.threads, "force_terms": !args.no_force_terms, "starts": starts }));
+        println!("{}", serde_json::json!({ "horizon": 50, "knot_dt_s": 0.01, "substep_ms": 1, "threads": args.threads, "force_terms": if args.no_force_terms { "off" } else if args.no_contact_terms { "internal only" } else { "on" }, "starts": starts }));
     }
     Ok(())
 }
