@@ -5,7 +5,8 @@
 //! - `fast`: 2 ms substeps (one-knot prediction as good as at 1 ms, and a 0.5 s closed loop
 //!   from 0.3 m/s within 0.8 % of the 1 ms plant; 5 ms drifts 3 %, and after a 1 m/s start both
 //!   diverge — `examples/step_choice.rs`), a first batch of 4 step sizes + the reference and the other 8
-//!   only when it rejects, no α = 0, linearisation parallel over knots.
+//!   only when it rejects, no α = 0, linearisation parallel over knots, and the one-projection
+//!   step (`StepModel::ProjectedEuler`).
 //!
 //! The iterate timed is the one a 1 m/s lateral start reaches after 4 iterations (it has
 //! contact events, so saltation matrices are part of it). Components are medians of repeated
@@ -178,10 +179,14 @@ fn main() {
     let args = Args::parse();
     let a1 = A1::a1().expect("model");
     let pool = Arc::new(rayon::ThreadPoolBuilder::new().num_threads(args.threads).build().expect("pool"));
+    // The fast setting linearises the one-projection step (ProjectedEuler): one impact-map
+    // derivative per knot instead of two, for 0.5-1.4 % one-knot error instead of 0.3-0.9 %.
+    let mut a1_fast = a1.clone();
+    a1_fast.settings.step = planner::StepModel::ProjectedEuler;
     let paper_c = components(&a1, &paper(), false, &pool, args.reps);
-    let fast_c = components(&a1, &fast(), true, &pool, args.reps);
+    let fast_c = components(&a1_fast, &fast(), true, &pool, args.reps);
     let (paper_it, n_paper) = iteration_ms(&a1, &paper(), false, &pool);
-    let (fast_it, n_fast) = iteration_ms(&a1, &fast(), true, &pool);
+    let (fast_it, n_fast) = iteration_ms(&a1_fast, &fast(), true, &pool);
     println!("one HiLQR iteration on the A1, 50 knots, {} threads (medians, ms)", args.threads);
     for (name, c) in [("paper", &paper_c), ("fast", &fast_c)] {
         println!(
