@@ -7,6 +7,7 @@
 //! Children contribute to the summary by printing `HILQR_SUMMARY {json}` on stdout.
 
 pub mod binaries;
+pub mod soak;
 pub mod stack;
 pub mod supervisor;
 pub mod systemd;

@@ -112,6 +112,145 @@ fn damp_main(argv: Vec<String>) {
     eprintln!("[launch damp] sent {sent} damping datagrams (kd {}) to {robot} over {:.1} s", a.kd, a.for_s);
 }
 
+/// `launch soak`: a stack in real time, sampled for growth.
+#[derive(Parser, Debug)]
+#[command(name = "launch soak", about = "Run a stack in real time and report the growth of every process's RSS and fds, the prefix's shared-memory segments and lost samples")]
+struct SoakArgs {
+    /// How long, minutes.
+    #[arg(long, default_value_t = 1.0)]
+    minutes: f64,
+    /// A shipped stack or a stack file (`{soak_scenario}` in arguments: a stand scenario as long as the soak).
+    #[arg(long, default_value = "soak")]
+    stack: String,
+    /// Sampling period, s.
+    #[arg(long, default_value_t = 2.0)]
+    sample_s: f64,
+    /// Prefix (default: unique to this run).
+    #[arg(long)]
+    prefix: Option<String>,
+    /// Do not run `cargo build` for the stack's packages first.
+    #[arg(long)]
+    no_build: bool,
+    /// Print one JSON object on the last line.
+    #[arg(long)]
+    json: bool,
+}
+
+fn soak_main(argv: Vec<String>) {
+    use std::collections::BTreeMap;
+    let a = SoakArgs::parse_from(argv);
+    let text = match StackSpec::shipped(&a.stack) {
+        Some(t) => t.to_string(),
+        None => std::fs::read_to_string(&a.stack).unwrap_or_else(|e| fail(&format!("`{}`: {e}", a.stack))),
+    };
+    let mut stack = StackSpec::parse(&text).unwrap_or_else(|e| fail(&format!("invalid stack file: {e}")));
+    stack.processes = stack.launched();
+    let prefix = a.prefix.clone().unwrap_or_else(|| format!("hq_soak_{}", std::process::id()));
+    let out_dir = PathBuf::from("out").join("soak");
+    std::fs::create_dir_all(&out_dir).unwrap_or_else(|e| fail(&format!("cannot create {}: {e}", out_dir.display())));
+    let root = binaries::workspace_root().unwrap_or_else(|| fail("launch soak needs the source checkout (its stand scenario)"));
+    let stand = std::fs::read_to_string(root.join("sim_bridge/scenarios/stand.toml")).unwrap_or_else(|e| fail(&format!("stand scenario: {e}")));
+    let scenario = out_dir.join(format!("soak_{prefix}.toml"));
+    std::fs::write(&scenario, stand.replace("duration-s = 10.0", &format!("duration-s = {:.1}", a.minutes * 60.0 + 60.0))).unwrap_or_else(|e| fail(&e.to_string()));
+    for p in &mut stack.processes {
+        for arg in &mut p.args {
+            *arg = arg.replace("{soak_scenario}", &scenario.display().to_string());
+        }
+    }
+    if !a.no_build {
+        let mut pkgs: Vec<&str> = stack.processes.iter().map(|p| p.package.as_str()).collect();
+        pkgs.sort_unstable();
+        pkgs.dedup();
+        binaries::build(&pkgs).unwrap_or_else(|e| fail(&e));
+    }
+    let paths: Vec<PathBuf> = stack.processes.iter().map(|p| binaries::locate(&p.bin).unwrap_or_else(|e| fail(&e))).collect();
+    install_shutdown_handler();
+    let shm = std::path::Path::new("/dev/shm");
+    let mut series: BTreeMap<String, (Vec<f64>, Vec<f64>, Vec<f64>)> = BTreeMap::new();
+    let (mut seg_t, mut seg_n) = (Vec::new(), Vec::new());
+    let mut lost: BTreeMap<String, u64> = BTreeMap::new();
+    let mut outcome = "completed";
+    let start = Instant::now();
+    let mut sup = Supervisor::new(&stack, paths, &prefix, &out_dir.display().to_string());
+    {
+        let bus = Bus::new(&prefix, "launch_soak").unwrap_or_else(|e| fail(&e.to_string()));
+        let mut stats = bus.subscriber::<msgs::LoopStats>(64).unwrap_or_else(|e| fail(&e.to_string()));
+        let mut sink = LineSink::default();
+        let mut next_sample = start + Duration::from_secs_f64(a.sample_s);
+        eprintln!("[launch soak] stack `{}` on prefix `{prefix}` for {} min, sampling every {} s", stack.name, a.minutes, a.sample_s);
+        loop {
+            while let Ok(l) = sup.lines.try_recv() {
+                sink.handle(l);
+            }
+            if shutdown_requested() {
+                outcome = "interrupted";
+                break;
+            }
+            if sup.poll().is_some() {
+                outcome = "process_failed";
+                break;
+            }
+            while let Ok(Some(s)) = stats.receive() {
+                *lost.entry(s.process_name()).or_default() += s.dropped_inputs;
+            }
+            let now = Instant::now();
+            if now >= next_sample {
+                next_sample += Duration::from_secs_f64(a.sample_s);
+                let t = start.elapsed().as_secs_f64();
+                for (name, pid) in sup.pids() {
+                    if let Some(ps) = launch::soak::sample_pid(pid) {
+                        let e = series.entry(name).or_default();
+                        e.0.push(t);
+                        e.1.push(ps.rss_kb as f64);
+                        e.2.push(ps.fds as f64);
+                    }
+                }
+                seg_t.push(t);
+                seg_n.push(launch::soak::shm_segments(shm, &prefix, true).len() as f64);
+            }
+            if start.elapsed().as_secs_f64() >= a.minutes * 60.0 {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        sup.stop(Duration::from_secs(3));
+        while let Ok(l) = sup.lines.try_recv() {
+            sink.handle(l);
+        }
+    }
+    // The launcher's own node is gone too: what is left belongs to nobody.
+    std::thread::sleep(Duration::from_millis(200));
+    let left = launch::soak::shm_segments(shm, &prefix, false);
+    let global_left = launch::soak::shm_segments(shm, &prefix, true).len() - left.len();
+    let _ = std::fs::remove_file(&scenario);
+    const WARMUP: f64 = 0.2;
+    let mut procs = serde_json::Map::new();
+    for (name, (t, rss, fds)) in &series {
+        let (rss_growth, rss_slope) = launch::soak::growth(t, rss, WARMUP);
+        let (fd_growth, fd_slope) = launch::soak::growth(t, fds, WARMUP);
+        procs.insert(
+            name.clone(),
+            serde_json::json!({"samples": t.len(), "rss_kb_first": rss.first(), "rss_kb_last": rss.last(), "rss_growth_kb": rss_growth, "rss_slope_kb_per_h": rss_slope,
+                "fds_first": fds.first(), "fds_last": fds.last(), "fds_growth": fd_growth, "fds_slope_per_h": fd_slope, "lost_samples": lost.get(name).copied().unwrap_or(0)}),
+        );
+    }
+    let (seg_growth, seg_slope) = launch::soak::growth(&seg_t, &seg_n, WARMUP);
+    let restarts: u32 = sup.reports().iter().map(|r| r.restarts).sum();
+    let summary = serde_json::json!({
+        "stack": stack.name, "prefix": prefix, "outcome": outcome, "minutes": start.elapsed().as_secs_f64() / 60.0, "sample_s": a.sample_s, "warmup_fraction": WARMUP,
+        "processes": procs, "shm_segments_first": seg_n.first(), "shm_segments_last": seg_n.last(), "shm_segments_growth": seg_growth, "shm_segments_slope_per_h": seg_slope,
+        "shm_segments_left_after_stop": left, "global_mgmt_left_after_stop": global_left, "restarts": restarts,
+    });
+    println!("soak `{}`: {outcome} after {:.1} min, {} shm segments left after stop", stack.name, start.elapsed().as_secs_f64() / 60.0, left.len());
+    for (name, v) in &procs {
+        println!("  {name:<12} rss {} -> {} kB  fds {} -> {}  lost {}", v["rss_kb_first"], v["rss_kb_last"], v["fds_first"], v["fds_last"], v["lost_samples"]);
+    }
+    if a.json {
+        println!("{summary}");
+    }
+    std::process::exit(if outcome == "completed" && left.is_empty() { 0 } else { 1 });
+}
+
 /// `launch ctl --socket PATH swap FROM TO | restart NAME`: one command to a running launcher.
 fn ctl_main(argv: Vec<String>) {
     let (Some(i), true) = (argv.iter().position(|a| a == "--socket"), argv.len() > 3) else {
@@ -137,6 +276,7 @@ fn main() {
     let argv: Vec<String> = std::env::args().collect();
     match argv.get(1).map(String::as_str) {
         Some("ctl") => return ctl_main(argv[1..].to_vec()),
+        Some("soak") => return soak_main(argv[1..].to_vec()),
         Some("systemd") => return systemd_main(argv[1..].to_vec()),
         Some("damp") => return damp_main(argv[1..].to_vec()),
         _ => {}

@@ -248,11 +248,12 @@ impl StackSpec {
 }
 
 /// Stacks embedded in the launcher: (name, stack file text).
-pub const SHIPPED_STACKS: [(&str, &str); 4] = [
+pub const SHIPPED_STACKS: [(&str, &str); 5] = [
     ("stand_push", DEFAULT_STACK),
     ("stand_10s", include_str!("../stacks/stand_10s.toml")),
     ("demo", DEMO_STACK),
     ("robot", include_str!("../stacks/robot.toml")),
+    ("soak", include_str!("../stacks/soak.toml")),
 ];
 
 #[cfg(test)]

@@ -197,6 +197,11 @@ impl Supervisor {
         Ok(r)
     }
 
+    /// (name, pid) of every running process.
+    pub fn pids(&self) -> Vec<(String, u32)> {
+        self.procs.iter().filter_map(|p| p.child.as_ref().map(|c| (p.spec.name.clone(), c.id()))).collect()
+    }
+
     /// Run one control command: `swap FROM TO` or `restart NAME`.
     pub fn command(&mut self, line: &str) -> serde_json::Value {
         let words: Vec<&str> = line.split_whitespace().collect();
