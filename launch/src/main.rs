@@ -361,6 +361,10 @@ fn main() {
     };
     eprintln!("[launch] stopping ({})", outcome.as_str());
     sup.stop(Duration::from_secs(3));
+    // The launcher's own node: dropped here, since `exit` below runs no destructors (it would leave
+    // its segments in /dev/shm under a prefix nobody opens again).
+    drop(events);
+    drop(bus);
     while let Ok(l) = sup.lines.try_recv() {
         sink.handle(l);
     }

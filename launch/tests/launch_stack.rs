@@ -157,3 +157,22 @@ args = ["--count", "1000000"]
     assert!(s["summaries"]["talker"]["sent"].as_u64().unwrap() > 100);
     let _ = std::fs::remove_file(stack);
 }
+
+#[test]
+fn a_stopped_stack_leaves_no_shared_memory_segment_of_its_prefix() {
+    let prefix = process_tests::unique_prefix("leftover");
+    let (code, _) = run(&["--demo", "--no-build", "--prefix", &prefix]);
+    assert_eq!(code, Some(0));
+    // iceoryx2 never removes the 16-byte per-prefix `…global_mgmt` file (CI removes hqt_* files).
+    let left: Vec<String> = std::fs::read_dir("/dev/shm")
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with(&format!("{prefix}_")))
+        .collect();
+    for n in &left {
+        let _ = std::fs::remove_file(std::path::Path::new("/dev/shm").join(n));
+    }
+    let segments: Vec<&String> = left.iter().filter(|n| !n.ends_with("global_mgmt")).collect();
+    assert!(segments.is_empty(), "left in /dev/shm after the stack stopped: {segments:?}");
+}
