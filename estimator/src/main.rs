@@ -61,7 +61,11 @@ fn run(prefix: &str, cfg: &EstimatorConfig, poll: bool) -> Result<(), Box<dyn st
     let mut last_stats = Instant::now();
     let (mut reported_lost, mut reported_invalid) = (0, 0);
     info!(prefix, "estimator running");
+    // READY once every port is open; the watchdog helper keeps systemd fed while this loop beats.
+    let sd = msgs::process::SystemdNotify::ready("estimator: ports open");
+    let beat = sd.heartbeat();
     while !shutdown_requested() {
+        beat.beat();
         if stale {
             // While stale, pace predictions with a plain sleep (a listener's timed wait can
             // oversleep by several ms) and poll for the input's return.
@@ -147,6 +151,7 @@ fn run(prefix: &str, cfg: &EstimatorConfig, poll: bool) -> Result<(), Box<dyn st
             last_stats = Instant::now();
         }
     }
+    sd.stopping();
     let s = input.stats();
     info!(received = s.received, lost = s.lost, invalid = s.invalid, time_resets = est.time_resets(), bus_errors = faults.total(), "estimator stopping");
     println!(

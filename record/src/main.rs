@@ -119,7 +119,11 @@ fn main() {
             let mut rec = BackgroundWriter::spawn(rec, Duration::from_millis(200));
             info!(file = %out.display(), prefix = %ctx.prefix, "recording");
             let start = Instant::now();
+            // READY once every subscriber is open; the watchdog helper runs while this loop beats.
+            let sd = msgs::process::SystemdNotify::ready("record: subscribed");
+            let beat = sd.heartbeat();
             while !shutdown_requested() && (duration_s <= 0.0 || start.elapsed().as_secs_f64() < duration_s) {
+                beat.beat();
                 match capture.drain(&mut rec) {
                     Err(e) => {
                         warn!(error = %e, "recording stopped");

@@ -73,7 +73,11 @@ pub fn run(bus: &Bus, config: &BridgeConfig, bridge: &mut Bridge) -> Result<RunS
     let liveness = Duration::from_secs_f64(config.liveness_timeout_ms * 1e-3);
     let command_timeout = Duration::from_secs_f64(config.command_timeout_ms * 1e-3);
     let mut paced = false;
+    // READY once every port is open; the watchdog helper keeps systemd fed while this loop beats.
+    let sd = msgs::process::SystemdNotify::ready("sim_bridge: ports open");
+    let beat = sd.heartbeat();
     'run: while !shutdown_requested() {
+        beat.beat();
         // How many ticks to run now, and whether damped.
         let (ticks, damp) = match config.clock {
             ClockMode::RealTime => {

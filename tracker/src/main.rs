@@ -173,8 +173,12 @@ fn run(prefix: &str, cfg: &TrackerConfig, poll: bool, ground_truth: bool) -> Res
     let (mut reported_lost, mut reported_invalid) = (0u64, 0u64);
     let mut silent_logged = false;
     info!(prefix, "tracker running");
+    // READY once every port is open; the watchdog helper keeps systemd fed while this loop beats.
+    let sd = msgs::process::SystemdNotify::ready("tracker: ports open");
+    let beat = sd.heartbeat();
 
     while !shutdown_requested() {
+        beat.beat();
         // Bus errors inside the loop never end the process: each is counted and logged
         // (rate-limited) and the tick degrades — no estimate: the silent-estimator path (damping
         // after `estimator-timeout-ms`); no operator channel: damping (an e-stop could be
@@ -341,6 +345,7 @@ fn run(prefix: &str, cfg: &TrackerConfig, poll: bool, ground_truth: bool) -> Res
             last_stats = Instant::now();
         }
     }
+    sd.stopping();
     let mut compute_run = LoopStats::default();
     run_compute.flush_into(&mut compute_run);
     let mut late = LoopStats::default();

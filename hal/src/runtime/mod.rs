@@ -158,8 +158,13 @@ impl<'a> Hal<'a> {
 
     fn run_loop(&mut self) {
         let mut timer = PeriodicTimer::new(self.cfg.period_ns());
+        // READY once the socket is bound and every port is open (done in `new`); the watchdog
+        // helper keeps systemd fed while this loop beats. STOPPING once the damping tail is done.
+        let sd = msgs::process::SystemdNotify::ready("hal: socket bound, ports open");
+        let beat = sd.heartbeat();
         loop {
             let late_ns = timer.wait();
+            beat.beat();
             self.lateness.record_ns(late_ns);
             self.jitter.record(late_ns as f64 / 1000.0);
             self.counters.cycles += 1;
@@ -182,6 +187,7 @@ impl<'a> Hal<'a> {
                 break;
             }
         }
+        sd.stopping();
     }
 
     /// Read every datagram waiting; keep the newest valid one in `self.newest`.
