@@ -56,8 +56,9 @@ impl Chart {
     }
 
     /// q ⊖ q_ref in the topics' tangent layout. A validated configuration has a unit quaternion,
-    /// so the only error (a zero quaternion) cannot occur; it yields a non-finite difference,
-    /// which the law's finiteness check turns into damping.
+    /// so the only error (a zero quaternion) cannot occur from topic data; were it to, the
+    /// difference is non-finite (not a panic), the resulting `LowCmd` fails the bridge's
+    /// validation and the bridge damps after its command timeout.
     pub fn q_difference(&mut self, _model: &Model<f64>, q_ref: &QSdk, q: &QSdk) -> VSdk {
         self.sdk.q_difference(q_ref, q).unwrap_or([f64::NAN; robot::NV])
     }
