@@ -113,19 +113,7 @@ impl Supervisor {
         if let Some(mut c) = p.child.take() {
             // SAFETY: kill(2) on our own child's pid, not yet reaped (we hold its Child).
             unsafe { libc::kill(c.id() as i32, libc::SIGTERM) };
-            let deadline = Instant::now() + grace;
-            let status = loop {
-                if let Ok(Some(s)) = c.try_wait() {
-                    break s;
-                }
-                if Instant::now() > deadline {
-                    eprintln!("[launch] {} did not stop within {grace:?}; killing it", p.spec.name);
-                    let _ = c.kill();
-                    break c.wait().expect("wait after kill");
-                }
-                std::thread::sleep(Duration::from_millis(1));
-            };
-            p.last_status = Some(status);
+            p.last_status = wait_or_kill(&mut c, &p.spec.name, Instant::now() + grace, grace, Duration::from_millis(1));
         }
         for r in p.readers.drain(..) {
             let _ = r.join();
@@ -293,18 +281,7 @@ impl Supervisor {
         let deadline = Instant::now() + grace;
         for p in &mut self.procs {
             if let Some(mut c) = p.child.take() {
-                let status = loop {
-                    if let Ok(Some(s)) = c.try_wait() {
-                        break s;
-                    }
-                    if Instant::now() > deadline {
-                        eprintln!("[launch] {} did not stop within {grace:?}; killing it", p.spec.name);
-                        let _ = c.kill();
-                        break c.wait().expect("wait after kill");
-                    }
-                    std::thread::sleep(Duration::from_millis(10));
-                };
-                p.last_status = Some(status);
+                p.last_status = wait_or_kill(&mut c, &p.spec.name, deadline, grace, Duration::from_millis(10));
             }
             for r in p.readers.drain(..) {
                 let _ = r.join();
@@ -318,6 +295,22 @@ impl Supervisor {
             .iter()
             .map(|p| ProcessReport { name: p.spec.name.clone(), restarts: p.restarts, exit_code: p.last_status.and_then(|s| s.code()), failed: p.failed })
             .collect()
+    }
+}
+
+/// Waits for a signalled child until `deadline`, polling every `poll`, then SIGKILLs it. `None`
+/// only if even the wait after the kill failed (the child is then already reaped or gone).
+fn wait_or_kill(c: &mut Child, name: &str, deadline: Instant, grace: Duration, poll: Duration) -> Option<ExitStatus> {
+    loop {
+        if let Ok(Some(s)) = c.try_wait() {
+            return Some(s);
+        }
+        if Instant::now() > deadline {
+            eprintln!("[launch] {name} did not stop within {grace:?}; killing it");
+            let _ = c.kill();
+            return c.wait().ok();
+        }
+        std::thread::sleep(poll);
     }
 }
 

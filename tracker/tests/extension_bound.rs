@@ -2,11 +2,14 @@
 //! `EXTENSION_KNOTS` knots after the event: a robot that stays in the old contact mode longer is
 //! not held on the extension's last state forever.
 
-use msgs::{EstimatedState, Trajectory, TransitionKind, EXTENSION_KNOTS};
-use tracker::{Following, StandConfig, StandPlanner, TrackingLaw};
+use msgs::{Trajectory, TransitionKind, EXTENSION_KNOTS};
+use tracker::{Following, StandConfig, StandPlanner};
+
+mod common;
+use common::{estimate, law};
 
 const DT: f64 = 0.02;
-const T0: u64 = 1_000_000_000;
+use common::T0;
 const EVENT_S: f64 = 0.095;
 
 /// 30 knots; leg 0 lifts off in knot 4 (at 0.095 s) and stays up.
@@ -38,21 +41,6 @@ fn plan() -> Box<Trajectory> {
         tr.backward_extension[e] = x;
     }
     t
-}
-
-fn estimate(t_rel: f64, mask: u8, q: &[f64; 19]) -> EstimatedState {
-    let mut e = EstimatedState::default();
-    e.robot_time_ns = T0 + (t_rel * 1e9).round() as u64;
-    e.contact_mask = mask;
-    e.set_from_qv(q, &[0.0; 18]);
-    e.base_position[0] = 0.0;
-    e
-}
-
-fn law() -> TrackingLaw {
-    let model = dynamics::Model::a1().unwrap();
-    let map = dynamics::MotorMap::new(&model).unwrap();
-    TrackingLaw::new(model, map)
 }
 
 #[test]

@@ -3,7 +3,10 @@
 //! segment. Each reference carries a marker in its base x so the tracking error reveals it.
 
 use msgs::{EstimatedState, Trajectory, TransitionKind};
-use tracker::{Following, StandConfig, StandPlanner, TrackingLaw};
+use tracker::{Following, StandConfig, StandPlanner};
+
+mod common;
+use common::{estimate, law};
 
 const DT: f64 = 0.02;
 
@@ -37,21 +40,6 @@ fn plan() -> Box<Trajectory> {
         tr.backward_extension[e] = x;
     }
     t
-}
-
-fn estimate(t_rel: f64, mask: u8, q: &[f64; 19]) -> EstimatedState {
-    let mut e = EstimatedState::default();
-    e.robot_time_ns = 1_000_000_000 + (t_rel * 1e9).round() as u64;
-    e.contact_mask = mask;
-    e.set_from_qv(q, &[0.0; 18]);
-    e.base_position[0] = 0.0;
-    e
-}
-
-fn law() -> TrackingLaw {
-    let model = dynamics::Model::a1().unwrap();
-    let map = dynamics::MotorMap::new(&model).unwrap();
-    TrackingLaw::new(model, map)
 }
 
 #[test]
