@@ -4,7 +4,7 @@ use iceoryx2::prelude::ZeroCopySend;
 
 /// Version of the topic layouts. Bump it whenever a `#[repr(C)]` layout in this crate changes; a
 /// subscriber rejects samples of another version (see [`crate::Validate`]).
-pub const SCHEMA_VERSION: u32 = 1;
+pub const SCHEMA_VERSION: u32 = 2;
 
 /// Common header of every topic.
 ///

@@ -44,6 +44,14 @@ pub enum ValidationError {
         /// Largest allowed value.
         max: u64,
     },
+    /// Two fields that must differ are equal (a transition that changes no contact).
+    #[error("field `{field}` must differ from `{other}`")]
+    Unchanged {
+        /// Path of the field.
+        field: String,
+        /// Path of the field it must differ from.
+        other: String,
+    },
     /// A field that must be non-negative (a gain, a duration) is negative.
     #[error("field `{field}` is negative")]
     Negative {

@@ -30,7 +30,8 @@ fn ok_trajectory() -> Box<Trajectory> {
         k.q[6] = 1.0;
     }
     t.transition_count = 1;
-    t.transitions[0].kind = TransitionKind::Touchdown as u8;
+    t.transitions[0].mask_before = 0b0111;
+    t.transitions[0].mask_after = 0b1111;
     t.transitions[0].knot_index = 1;
     t
 }
@@ -42,6 +43,7 @@ fn field_of(e: ValidationError) -> String {
         | ValidationError::OutOfRange { field, .. }
         | ValidationError::Negative { field }
         | ValidationError::UnknownCode { field, .. }
+        | ValidationError::Unchanged { field, .. }
         | ValidationError::AboveLimit { field, .. } => field,
         ValidationError::SchemaVersion { .. } => "header.schema_version".into(),
     }
@@ -152,8 +154,9 @@ fn trajectory_rejects_counts_out_of_range_and_bad_knots() {
         (Box::new(|t| t.knots[1].grf[3][2] = f64::NAN), "knots[1].grf[3][2]"),
         (Box::new(|t| t.knots[1].contact_mask = 16), "knots[1].contact_mask"),
         (Box::new(|t| t.transitions[0].knot_index = 3), "transitions[0].knot_index"),
-        (Box::new(|t| t.transitions[0].foot_mask = 0x20), "transitions[0].foot_mask"),
-        (Box::new(|t| t.transitions[0].kind = 0), "transitions[0].kind"),
+        (Box::new(|t| t.transitions[0].mask_before = 0x20), "transitions[0].mask_before"),
+        (Box::new(|t| t.transitions[0].mask_after = 0x10), "transitions[0].mask_after"),
+        (Box::new(|t| t.transitions[0].mask_after = 0b0111), "transitions[0].mask_after"),
         (Box::new(|t| t.transitions[0].x_plus[5] = f64::NAN), "transitions[0].x_plus[5]"),
         (Box::new(|t| t.transitions[0].backward_extension[4][36] = f64::NAN), "transitions[0].backward_extension[4][36]"),
     ];

@@ -107,12 +107,12 @@ pub fn topic_csv(rec: &Recording, kind: TopicKind) -> Option<String> {
             }
         }
         TopicKind::Trajectory => {
-            out.push_str("stamp_s,seq,trajectory_id,t0_robot_s,knot_dt,knot_count,transition_count,planner_iteration,converged,cost,estimated_state_seq\n");
+            out.push_str("stamp_s,seq,trajectory_id,t0_robot_s,knot_dt,knot_count,transition_count,planner_iteration,converged,final_plan,solve_ms,cost,estimated_state_seq\n");
             for t in rec.decode::<Trajectory>(kind) {
                 any = true;
                 let _ = writeln!(
                     out,
-                    "{},{},{},{},{},{},{},{},{},{},{}",
+                    "{},{},{},{},{},{},{},{},{},{},{},{},{}",
                     rel(t.header.stamp_ns),
                     t.header.seq,
                     t.trajectory_id,
@@ -122,6 +122,8 @@ pub fn topic_csv(rec: &Recording, kind: TopicKind) -> Option<String> {
                     t.transition_count,
                     t.planner_iteration,
                     t.converged,
+                    t.final_plan,
+                    t.solve_duration_ns as f64 * 1e-6,
                     t.cost,
                     t.estimated_state_seq
                 );

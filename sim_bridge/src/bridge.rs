@@ -56,6 +56,8 @@ pub struct Bridge {
     damping: MotorCommand,
     last_valid: Option<Instant>,
     last_valid_robot_time_ns: Option<u64>,
+    /// (`plan_t0_robot_ns`, `plan_final`) of the last valid command.
+    last_valid_plan: (u64, bool),
     rejected: u64,
     accepted: u64,
     events: [Option<(u64, FiredEvent)>; MAX_TICK_EVENTS],
@@ -79,6 +81,7 @@ impl Bridge {
             damping: MotorCommand::damping(config.damping_kd),
             last_valid: None,
             last_valid_robot_time_ns: None,
+            last_valid_plan: (0, false),
             rejected: 0,
             accepted: 0,
             events: [None; MAX_TICK_EVENTS],
@@ -99,6 +102,7 @@ impl Bridge {
                 }
                 self.last_valid = Some(now);
                 self.last_valid_robot_time_ns = Some(cmd.robot_time_ns);
+                self.last_valid_plan = (cmd.plan_t0_robot_ns, cmd.plan_final == 1);
                 self.accepted += 1;
                 Ok(())
             }
@@ -117,6 +121,12 @@ impl Bridge {
     /// Robot time the last valid command answered, ns.
     pub fn last_answered_ns(&self) -> Option<u64> {
         self.last_valid_robot_time_ns
+    }
+
+    /// The plan the last valid command followed: its start (robot time, ns) and whether it is
+    /// a final plan.
+    pub fn last_plan(&self) -> (u64, bool) {
+        self.last_valid_plan
     }
 
     /// Commands refused by [`Self::offer`] since the start.

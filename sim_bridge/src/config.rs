@@ -37,9 +37,17 @@ pub struct BridgeConfig {
     pub scenario: Option<std::path::PathBuf>,
     /// Exit (status 0) once the scenario's End event is published. Default true.
     pub exit_on_end: bool,
-    /// Reserved for the planner: in lock-step, also wait for a Trajectory computed from the
-    /// latest state. Not implemented yet; `true` is refused at start-up.
+    /// Lock-step only: every `gate-ms` of robot time, hold the simulation until a final plan
+    /// that starts at or after the state has answered it (see [`crate::gate`]). Default false.
     pub wait_for_trajectory: bool,
+    /// Gate period, ms of robot time (a multiple of the tick). Default 10 (the planner's knot).
+    pub gate_ms: f64,
+    /// Wall time a gate waits once a final plan has been seen, ms; then the gate is suspended
+    /// until the next final plan. Default 3000 (ten cutoffs of 0.25 s, and some).
+    pub gate_timeout_ms: f64,
+    /// Wall time the first gate waits for the first final plan (the planner's start-up), ms.
+    /// Default 60000.
+    pub gate_startup_timeout_ms: f64,
 }
 
 impl Default for BridgeConfig {
@@ -54,6 +62,9 @@ impl Default for BridgeConfig {
             scenario: None,
             exit_on_end: true,
             wait_for_trajectory: false,
+            gate_ms: 10.0,
+            gate_timeout_ms: 3000.0,
+            gate_startup_timeout_ms: 60000.0,
         }
     }
 }
@@ -83,6 +94,9 @@ impl BridgeConfig {
             ("command-timeout-ms", self.command_timeout_ms),
             ("liveness-timeout-ms", self.liveness_timeout_ms),
             ("stats-period-ms", self.stats_period_ms),
+            ("gate-ms", self.gate_ms),
+            ("gate-timeout-ms", self.gate_timeout_ms),
+            ("gate-startup-timeout-ms", self.gate_startup_timeout_ms),
         ] {
             if !(v.is_finite() && v > 0.0) {
                 return bad(key, "must be > 0".into());
@@ -91,8 +105,12 @@ impl BridgeConfig {
         if !(self.damping_kd.is_finite() && self.damping_kd >= 0.0) {
             return bad("damping-kd", "must be ≥ 0".into());
         }
-        if self.wait_for_trajectory {
-            return bad("wait-for-trajectory", "reserved for the planner, not implemented yet".into());
+        if self.wait_for_trajectory && self.clock != ClockMode::LockStep {
+            return bad("wait-for-trajectory", "needs the lock-step clock (in real time nothing waits for the planner)".into());
+        }
+        let ticks = self.gate_ms * 1e-3 * self.rate_hz;
+        if (ticks - ticks.round()).abs() > 1e-6 || ticks.round() < 1.0 {
+            return bad("gate-ms", format!("must be a whole number of ticks of {} ms", 1e3 / self.rate_hz));
         }
         Ok(())
     }

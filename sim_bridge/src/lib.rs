@@ -8,7 +8,8 @@
 //!   `EstimatedState` layout), `ScenarioEvent`s (start, push, motor block, end) and `LoopStats`
 //!   (`state_code` = [`bridge::DriveState`]);
 //! - keeps one of two clocks ([`config::ClockMode`]): real time, or lock-step (one tick per
-//!   answering LowCmd);
+//!   answering LowCmd), optionally gated on the planner (`--wait-for-trajectory`, [`gate`]: every
+//!   `gate-ms` the simulation holds until a final plan has answered the state);
 //! - damps the joints when commands stop, like the A1's motor boards: in real time after
 //!   `command-timeout-ms` (50) without a valid LowCmd; in lock-step when the wall-clock liveness
 //!   watchdog (`liveness-timeout-ms`, 200) fires, after which the simulation advances in real
@@ -51,6 +52,7 @@
 pub mod bridge;
 pub mod config;
 pub mod convert;
+pub mod gate;
 pub mod judge;
 pub mod pacer;
 pub mod run;

@@ -21,6 +21,12 @@ struct Args {
     /// LowState rate, Hz (overrides the config's `rate-hz`).
     #[arg(long)]
     rate_hz: Option<f64>,
+    /// Lock-step: hold each gate state until a final plan answers it (sets `wait-for-trajectory`).
+    #[arg(long)]
+    wait_for_trajectory: bool,
+    /// Gate period, ms (overrides `gate-ms`).
+    #[arg(long)]
+    gate_ms: Option<f64>,
 }
 
 fn main() {
@@ -37,6 +43,10 @@ fn main() {
     }
     if let Some(r) = args.rate_hz {
         config.rate_hz = r;
+    }
+    config.wait_for_trajectory |= args.wait_for_trajectory;
+    if let Some(g) = args.gate_ms {
+        config.gate_ms = g;
     }
     if args.common.print_config {
         print!("{}", toml::to_string_pretty(&config).unwrap_or_default());

@@ -22,6 +22,7 @@ use tracing::{info, warn};
 
 use crate::bridge::{Bridge, DriveState};
 use crate::config::{BridgeConfig, ClockMode};
+use crate::gate::{Gate, GateDecision};
 use crate::pacer::Pacer;
 
 /// Most ticks run back to back after a late wake-up (real-time clock).
@@ -44,6 +45,12 @@ pub struct RunSummary {
     pub slipped_ticks: u64,
     /// `Some(success)` if the scenario ended.
     pub success: Option<bool>,
+    /// Lock-step gates passed (a final plan answered the state).
+    pub gates_passed: u64,
+    /// Gates given up (no final plan within the timeout; the gate was then suspended).
+    pub gates_given_up: u64,
+    /// Wall time spent waiting at gates, s.
+    pub gate_wait_s: f64,
     /// The referee's verdict on the true state (fall, deviation, slip, latency).
     #[serde(flatten)]
     pub verdict: crate::judge::Verdict,
@@ -91,6 +98,22 @@ pub fn run(bus: &Bus, config: &BridgeConfig, bridge: &mut Bridge) -> Result<RunS
                 loop {
                     drain(&mut ports, bridge, &mut lp)?;
                     let now = Instant::now();
+                    let (plan_t0, plan_final) = bridge.last_plan();
+                    match lp.gate.decide(answered_at, bridge.last_answered_ns(), plan_t0, plan_final, now) {
+                        GateDecision::Passed => {
+                            paced = false;
+                            break (1, false);
+                        }
+                        GateDecision::Wait => {
+                            // The planner is solving: no command watchdog while the gate holds.
+                            if shutdown_requested() {
+                                break 'run;
+                            }
+                            let _ = ports.low_cmd.wait(Duration::from_millis(1))?;
+                            continue;
+                        }
+                        GateDecision::Open | GateDecision::GaveUp => {}
+                    }
                     if bridge.commands_stale(now, liveness) {
                         // Watchdog: advance in real time, damped.
                         if !paced {
@@ -135,6 +158,9 @@ pub fn run(bus: &Bus, config: &BridgeConfig, bridge: &mut Bridge) -> Result<RunS
         damping_ticks: lp.damping_ticks,
         slipped_ticks: lp.slipped,
         success: bridge.ended(),
+        gates_passed: lp.gate.counts().0,
+        gates_given_up: lp.gate.counts().1,
+        gate_wait_s: lp.gate.counts().2.as_secs_f64(),
         verdict: lp.judge.verdict(),
     })
 }
@@ -152,6 +178,7 @@ struct LoopState {
     log_limit: RateLimiter,
     slipped: u64,
     judge: crate::judge::Judge,
+    gate: Gate,
 }
 
 impl LoopState {
@@ -170,6 +197,7 @@ impl LoopState {
             log_limit: RateLimiter::new(Duration::from_secs(1)),
             slipped: 0,
             judge: crate::judge::Judge::new(),
+            gate: Gate::new(config.wait_for_trajectory, config.gate_ms, config.gate_timeout_ms, config.gate_startup_timeout_ms),
         }
     }
 
@@ -188,7 +216,11 @@ fn drain(ports: &mut Ports, bridge: &mut Bridge, lp: &mut LoopState) -> Result<(
         })?;
         let Some(sample) = sample else { return Ok(()) };
         lp.judge.answered(sample.payload().robot_time_ns, Instant::now());
-        if let Err(e) = bridge.offer(sample.payload(), Instant::now()) {
+        let offered = bridge.offer(sample.payload(), Instant::now());
+        if offered.is_ok() {
+            lp.gate.observe(sample.payload().plan_final == 1);
+        }
+        if let Err(e) = offered {
             if let Some(n) = lp.log_limit.check() {
                 warn!(error = %e, suppressed = n, "LowCmd refused by the motor-board rules");
             }

@@ -15,7 +15,7 @@
 //!   reference on every flicker stalls it and makes it jump when the flag returns.
 
 use dynamics::Model;
-use msgs::{EstimatedState, Knot, MotorCmd, TransitionKind, TransitionRecord, Trajectory, EXTENSION_KNOTS};
+use msgs::{EstimatedState, Knot, MotorCmd, Trajectory, EXTENSION_KNOTS};
 use robot::{NDX, NQ, NUM_MOTORS, NV, NX};
 
 use crate::chart::{Chart, QSdk, VSdk};
@@ -78,14 +78,6 @@ fn split_x(x: &[f64; NX]) -> (QSdk, VSdk) {
     (q, v)
 }
 
-fn post_mask(pre: u8, tr: &TransitionRecord) -> u8 {
-    match TransitionKind::from_code(tr.kind) {
-        Some(TransitionKind::Touchdown) => pre | tr.foot_mask,
-        Some(TransitionKind::Liftoff) => pre & !tr.foot_mask,
-        None => pre,
-    }
-}
-
 impl TrackingLaw {
     /// A law over `model` (the A1).
     pub fn new(model: Model<f64>, map: dynamics::MotorMap) -> Self {
@@ -135,7 +127,7 @@ impl TrackingLaw {
             };
             self.last_matching = Some(Held { q: kn.q, v: kn.v, knot: k, trajectory_id: plan.trajectory_id });
             (q, v, k, Following::Nominal)
-        } else if let Some((q, v, j)) = self.late(plan, knots, t_rel, m_est) {
+        } else if let Some((q, v, j)) = self.late(plan, t_rel, m_est) {
             (q, v, j, Following::ForwardExtension)
         } else if let Some((q, v, j)) = self.early(plan, knots, t_rel, m_est, k) {
             (q, v, j, Following::BackwardExtension)
@@ -153,8 +145,8 @@ impl TrackingLaw {
     }
 
     /// The most recent past event whose pre-event mode is the robot's: its forward extension.
-    fn late(&self, plan: &Trajectory, knots: &[Knot], t_rel: f64, m_est: u8) -> Option<(QSdk, VSdk, usize)> {
-        let tr = plan.transitions().iter().filter(|tr| tr.time_s <= t_rel).filter(|tr| knots[tr.knot_index as usize].contact_mask == m_est).last()?;
+    fn late(&self, plan: &Trajectory, t_rel: f64, m_est: u8) -> Option<(QSdk, VSdk, usize)> {
+        let tr = plan.transitions().iter().filter(|tr| tr.time_s <= t_rel).filter(|tr| tr.mask_before == m_est).last()?;
         let since = t_rel - tr.time_s;
         // The extension holds EXTENSION_KNOTS states, one per knot after the event; past them the
         // plan says nothing about the old mode, so the extension is not followed (no time bound
@@ -173,7 +165,7 @@ impl TrackingLaw {
             .transitions()
             .iter()
             .filter(|tr| tr.time_s > t_rel && tr.knot_index as usize >= k)
-            .find(|tr| post_mask(knots[tr.knot_index as usize].contact_mask, tr) == m_est)?;
+            .find(|tr| tr.mask_after == m_est)?;
         let until = tr.time_s - t_rel;
         let e = ((until / plan.knot_dt) as usize).min(EXTENSION_KNOTS - 1);
         let (q, v) = split_x(&tr.backward_extension[e]);

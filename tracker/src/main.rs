@@ -10,6 +10,11 @@
 //!    `planner-timeout-ms` of robot time, or an operator `Stand`), re-anchored at the robot's base
 //!    x, y and yaw each time it is entered.
 //!
+//! Each `LowCmd` names the plan it followed (`trajectory_id`, `plan_t0_robot_ns`, `plan_final`).
+//! A plan that arrives while no new estimate has come re-answers the last estimate (if it is
+//! younger than the estimator timeout): the lock-step gate of `sim_bridge` holds the simulation
+//! at a state until a final plan has answered it.
+//!
 //! A bus error inside the loop is counted, logged at most once a second and survived: the tick
 //! degrades (no estimate: damping after the estimator timeout; operator channel unreadable:
 //! damping; no plan update: the last good plan) and the next tick retries. Only set-up errors end
@@ -35,6 +40,11 @@ struct Args {
     /// before an estimator exists).
     #[arg(long)]
     ground_truth: bool,
+    /// Overrides `process.estimator-timeout-ms`. A lock-step stack whose bridge waits for the
+    /// planner (`sim_bridge --wait-for-trajectory`) raises it above the planner's solve time: the
+    /// estimator is silent then because the simulation is paused, not because it failed.
+    #[arg(long)]
+    estimator_timeout_ms: Option<f64>,
 }
 
 /// The state input: the estimator's, or the simulator's ground truth in the same layout.
@@ -122,6 +132,14 @@ fn main() {
     if args.common.print_config {
         return;
     }
+    let mut cfg = cfg;
+    if let Some(t) = args.estimator_timeout_ms {
+        if !(t.is_finite() && t > 0.0) {
+            eprintln!("tracker: --estimator-timeout-ms must be > 0");
+            std::process::exit(2);
+        }
+        cfg.process.estimator_timeout_ms = t;
+    }
     let ctx = init("tracker", &args.common);
     if let Err(e) = run(&ctx.prefix, &cfg, args.common.poll, args.ground_truth) {
         error!("{e}");
@@ -167,7 +185,7 @@ fn run(prefix: &str, cfg: &TrackerConfig, poll: bool, ground_truth: bool) -> Res
     let mut faults = BusFaults::new();
     let mut last_stats = Instant::now();
     let mut reject_log = RateLimiter::new(Duration::from_secs(1));
-    let (mut ticks, mut plan_ticks, mut damping_ticks) = (0u64, 0u64, 0u64);
+    let (mut ticks, mut plan_ticks, mut damping_ticks, mut reanswers) = (0u64, 0u64, 0u64, 0u64);
     // Plan ticks by what the law followed: nominal, forward ext., backward ext., last matching.
     let mut following = [0u64; 4];
     let (mut reported_lost, mut reported_invalid) = (0u64, 0u64);
@@ -221,8 +239,10 @@ fn run(prefix: &str, cfg: &TrackerConfig, poll: bool, ground_truth: bool) -> Res
                 warn!(error = %e, suppressed = n, "rejected Trajectory; keeping the last good one");
             }
         });
+        let mut new_plan = false;
         if let Some(Some(p)) = faults.check("receive Trajectory", "keeping the last good plan", newest_plan) {
             plan = Some(p);
+            new_plan = true;
         }
 
         let newest_est = est_sub.latest(|e| {
@@ -235,7 +255,11 @@ fn run(prefix: &str, cfg: &TrackerConfig, poll: bool, ground_truth: bool) -> Res
             // Back off: the wake-up event stays pending, so retrying at once would spin.
             std::thread::sleep(Duration::from_millis(1));
         }
-        let Some(est) = newest_est.flatten() else {
+        // A plan that arrives after its state was answered re-answers that state (the lock-step
+        // gate waits for the answer from a final plan; in real time the next estimate would do).
+        let fresh = newest_est.flatten();
+        let reanswer = fresh.is_none() && new_plan && last_est_wall.elapsed() <= est_timeout;
+        let Some(est) = fresh.or(if reanswer { last_est } else { None }) else {
             if last_est_wall.elapsed() > est_timeout {
                 if !silent_logged {
                     warn!(silence_ms = last_est_wall.elapsed().as_secs_f64() * 1e3, "estimator silent: damping");
@@ -257,23 +281,27 @@ fn run(prefix: &str, cfg: &TrackerConfig, poll: bool, ground_truth: bool) -> Res
             info!("estimator back");
             silent_logged = false;
         }
-        last_est_wall = Instant::now();
         let e: &EstimatedState = &est;
-        // Wake lateness: the estimate was published at its stamp; this tick started handling it now.
-        let late_us = tick_start.saturating_sub(e.header.stamp_ns) as f64 / 1e3;
-        lateness.record(late_us);
-        run_lateness.record(late_us);
+        if !reanswer {
+            last_est_wall = Instant::now();
+            // Wake lateness: the estimate was published at its stamp; this tick started handling it now.
+            let late_us = tick_start.saturating_sub(e.header.stamp_ns) as f64 / 1e3;
+            lateness.record(late_us);
+            run_lateness.record(late_us);
+        }
 
         let want_damping = estop || op_unreadable || operator == OperatorMode::Damp || e.has_health(HEALTH_STALE_INPUT);
         let plan_live = plan.as_ref().is_some_and(|p| e.robot_time_ns < p.end_robot_ns().saturating_add((pc.planner_timeout_ms * 1e6) as u64));
         let mut out = None;
         let mut traj_id = 0;
+        let (mut plan_t0, mut plan_final) = (0u64, 0u8);
         let new_mode = if want_damping {
             Mode::Damping
         } else if operator == OperatorMode::Track && plan_live {
             let p = plan.as_ref().expect("live plan");
             out = law.track(p, e);
             traj_id = p.trajectory_id;
+            (plan_t0, plan_final) = (p.t0_robot_ns, p.final_plan);
             if out.is_some() { Mode::Track } else { Mode::Stand }
         } else {
             Mode::Stand
@@ -303,7 +331,7 @@ fn run(prefix: &str, cfg: &TrackerConfig, poll: bool, ground_truth: bool) -> Res
                 o.motors
             }
             Mode::Stand => {
-                traj_id = 0;
+                (traj_id, plan_t0, plan_final) = (0, 0, 0);
                 let r = stand.get_or_insert_with(|| stand_planner.anchored(e.base_position[0], e.base_position[1], robot::attitude::yaw(&e.base_orientation_xyzw)));
                 let o = law.stand(r, e);
                 debug_assert_eq!(o.following, Following::Stand);
@@ -316,6 +344,8 @@ fn run(prefix: &str, cfg: &TrackerConfig, poll: bool, ground_truth: bool) -> Res
             c.estimated_state_seq = seq;
             c.robot_time_ns = t;
             c.trajectory_id = traj_id;
+            c.plan_t0_robot_ns = plan_t0;
+            c.plan_final = plan_final;
         });
         let _ = faults.check("publish LowCmd", "retrying next tick", r);
         // Compute time: from the wake-up (before receiving and validating) to the command sent.
@@ -323,6 +353,7 @@ fn run(prefix: &str, cfg: &TrackerConfig, poll: bool, ground_truth: bool) -> Res
         compute.record(compute_us);
         run_compute.record(compute_us);
         ticks += 1;
+        reanswers += reanswer as u64;
         last_est = Some(*e);
 
         if last_stats.elapsed() > Duration::from_secs(1) {
@@ -352,7 +383,7 @@ fn run(prefix: &str, cfg: &TrackerConfig, poll: bool, ground_truth: bool) -> Res
     run_lateness.flush_into(&mut late);
     info!(ticks, plan_ticks, damping_ticks, bus_errors = faults.total(), "tracker stopping");
     println!(
-        "HILQR_SUMMARY {{\"ticks\":{ticks},\"plan_ticks\":{plan_ticks},\"damping_ticks\":{damping_ticks},\"invalid_trajectories\":{},\"compute_p50_us\":{:.1},\"compute_p99_us\":{:.1},\"compute_max_us\":{:.1},\"deadline_misses\":{},\"jitter_p50_us\":{:.1},\"jitter_p99_us\":{:.1},\"jitter_max_us\":{:.1},\"bus_errors\":{},\"following\":{{\"nominal\":{},\"forward_extension\":{},\"backward_extension\":{},\"last_matching\":{}}}}}",
+        "HILQR_SUMMARY {{\"ticks\":{ticks},\"plan_ticks\":{plan_ticks},\"damping_ticks\":{damping_ticks},\"reanswers\":{reanswers},\"invalid_trajectories\":{},\"compute_p50_us\":{:.1},\"compute_p99_us\":{:.1},\"compute_max_us\":{:.1},\"deadline_misses\":{},\"jitter_p50_us\":{:.1},\"jitter_p99_us\":{:.1},\"jitter_max_us\":{:.1},\"bus_errors\":{},\"following\":{{\"nominal\":{},\"forward_extension\":{},\"backward_extension\":{},\"last_matching\":{}}}}}",
         plan_sub.stats().invalid,
         compute_run.jitter_p50_us,
         compute_run.jitter_p99_us,

@@ -2,7 +2,7 @@
 //! `EXTENSION_KNOTS` knots after the event: a robot that stays in the old contact mode longer is
 //! not held on the extension's last state forever.
 
-use msgs::{Trajectory, TransitionKind, EXTENSION_KNOTS};
+use msgs::{Trajectory, EXTENSION_KNOTS};
 use tracker::{Following, StandConfig, StandPlanner};
 
 mod common;
@@ -30,8 +30,8 @@ fn plan() -> Box<Trajectory> {
     t.transition_count = 1;
     let tr = &mut t.transitions[0];
     tr.knot_index = 4;
-    tr.kind = TransitionKind::Liftoff as u8;
-    tr.foot_mask = 0b0001;
+    tr.mask_before = 0b1111;
+    tr.mask_after = 0b1110;
     tr.time_s = EVENT_S;
     for e in 0..EXTENSION_KNOTS {
         let mut x = [0.0; 37];

@@ -2,7 +2,7 @@
 //! an early and an unmatched contact mode (paper III-D), and manifold interpolation within a
 //! segment. Each reference carries a marker in its base x so the tracking error reveals it.
 
-use msgs::{EstimatedState, Trajectory, TransitionKind};
+use msgs::{EstimatedState, Trajectory};
 use tracker::{Following, StandConfig, StandPlanner};
 
 mod common;
@@ -28,8 +28,8 @@ fn plan() -> Box<Trajectory> {
     t.transition_count = 1;
     let tr = &mut t.transitions[0];
     tr.knot_index = 4;
-    tr.kind = TransitionKind::Liftoff as u8;
-    tr.foot_mask = 0b0001;
+    tr.mask_before = 0b1111;
+    tr.mask_after = 0b1110;
     tr.time_s = 0.095;
     for e in 0..5 {
         let mut x = [0.0; 37];

@@ -124,7 +124,7 @@ plain!(Imu { quaternion_xyzw, gyroscope, accelerometer });
 plain!(LowState { header, robot_time_ns, motors, imu, foot_force, source, _pad });
 
 plain!(MotorCmd { q, dq, tau, kp, kd, motor_mode, _pad });
-plain!(LowCmd { header, motors, estimated_state_seq, robot_time_ns, trajectory_id });
+plain!(LowCmd { header, motors, estimated_state_seq, robot_time_ns, trajectory_id, plan_t0_robot_ns, plan_final, _pad });
 
 plain!(EstimatedState {
     header,
@@ -146,7 +146,7 @@ plain!(EstimatedState {
 plain!(GroundTruth { state });
 
 plain!(Knot { q, v, u, k, grf, contact_mask, _pad });
-plain!(TransitionRecord { knot_index, foot_mask, kind, _pad, time_s, x_minus, x_plus, forward_extension, backward_extension });
+plain!(TransitionRecord { knot_index, mask_before, mask_after, _pad, time_s, x_minus, x_plus, forward_extension, backward_extension });
 plain!(Trajectory {
     header,
     trajectory_id,
@@ -156,8 +156,10 @@ plain!(Trajectory {
     transition_count,
     planner_iteration,
     converged,
+    final_plan,
     _pad,
     solve_start_ns,
+    solve_duration_ns,
     estimated_state_seq,
     cost,
     knots,

@@ -43,6 +43,13 @@ pub struct LowCmd {
     pub robot_time_ns: u64,
     /// `trajectory_id` of the `Trajectory` being tracked (0: none, e.g. the stand fallback).
     pub trajectory_id: u64,
+    /// `t0_robot_ns` of that `Trajectory` (0: none). With `plan_final`, what the lock-step
+    /// gate of a simulated bridge waits for: a final plan that starts at or after the state.
+    pub plan_t0_robot_ns: u64,
+    /// 1 if that `Trajectory` is a final plan (`Trajectory::final_plan`), else 0.
+    pub plan_final: u8,
+    /// Explicit padding, zero.
+    pub _pad: [u8; 7],
 }
 
 impl Default for LowCmd {
@@ -53,6 +60,9 @@ impl Default for LowCmd {
             estimated_state_seq: 0,
             robot_time_ns: 0,
             trajectory_id: 0,
+            plan_t0_robot_ns: 0,
+            plan_final: 0,
+            _pad: [0; 7],
         }
     }
 }

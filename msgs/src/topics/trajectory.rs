@@ -62,27 +62,6 @@ impl Knot {
     }
 }
 
-/// Kind of a hybrid transition.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[repr(u8)]
-pub enum TransitionKind {
-    /// A foot (or several) makes contact: plastic impact.
-    Touchdown = 1,
-    /// A foot leaves the ground (normal force reaches zero).
-    Liftoff = 2,
-}
-
-impl TransitionKind {
-    /// Decode a code.
-    pub fn from_code(code: u8) -> Option<Self> {
-        match code {
-            1 => Some(Self::Touchdown),
-            2 => Some(Self::Liftoff),
-            _ => None,
-        }
-    }
-}
-
 /// One hybrid transition of the plan, with the reference extensions (paper III-D) the tracker
 /// follows on a mode mismatch without integrating dynamics.
 ///
@@ -93,10 +72,12 @@ impl TransitionKind {
 pub struct TransitionRecord {
     /// The event happens inside knot `knot_index` (between its start and the next knot).
     pub knot_index: u32,
-    /// Legs whose contact changes (bit i: leg i).
-    pub foot_mask: u8,
-    /// [`TransitionKind`] code.
-    pub kind: u8,
+    /// Contact mask just before the event (bit i: leg i in stance). Several events in one knot
+    /// each carry their own pair, so the second one's "before" is the first one's "after".
+    pub mask_before: u8,
+    /// Contact mask just after the event; differs from `mask_before` (touchdowns set bits,
+    /// liftoffs clear them, one event may do both).
+    pub mask_after: u8,
     /// Explicit padding, zero.
     pub _pad: [u8; 2],
     /// Time of the event after `t0_robot_ns`, s.
@@ -113,12 +94,23 @@ pub struct TransitionRecord {
     pub backward_extension: [[f64; NX]; EXTENSION_KNOTS],
 }
 
+impl TransitionRecord {
+    /// Legs that touch down in this event.
+    pub fn touchdowns(&self) -> u8 {
+        self.mask_after & !self.mask_before
+    }
+    /// Legs that lift off in this event.
+    pub fn liftoffs(&self) -> u8 {
+        self.mask_before & !self.mask_after
+    }
+}
+
 impl Default for TransitionRecord {
     fn default() -> Self {
         Self {
             knot_index: 0,
-            foot_mask: 0,
-            kind: 0,
+            mask_before: 0,
+            mask_after: 0,
             _pad: [0; 2],
             time_s: 0.0,
             x_minus: [0.0; NX],
@@ -152,10 +144,16 @@ pub struct Trajectory {
     pub planner_iteration: u32,
     /// 1 if the solve converged, 0 if it ended on its budget or iteration cap.
     pub converged: u8,
+    /// 1: the last plan of its solve (the planner moves on to a newer state); 0: an intermediate
+    /// iterate, published as soon as it improved the cost. The lock-step gate waits for a final
+    /// plan; a tracker follows either.
+    pub final_plan: u8,
     /// Explicit padding, zero.
-    pub _pad: [u8; 3],
+    pub _pad: [u8; 2],
     /// `CLOCK_MONOTONIC` time the solve started, ns.
     pub solve_start_ns: u64,
+    /// Wall time from the solve's start to this plan, ns.
+    pub solve_duration_ns: u64,
     /// `header.seq` of the `EstimatedState` the solve started from.
     pub estimated_state_seq: u64,
     /// Cost of the plan.
@@ -224,9 +222,10 @@ impl Validate for Trajectory {
         }
         for (i, tr) in self.transitions().iter().enumerate() {
             check_range(|| format!("transitions[{i}].knot_index"), tr.knot_index as u64, self.knot_count as u64 - 1)?;
-            check_range(|| format!("transitions[{i}].foot_mask"), tr.foot_mask as u64, 0b1111)?;
-            if TransitionKind::from_code(tr.kind).is_none() {
-                return Err(ValidationError::UnknownCode { field: format!("transitions[{i}].kind"), code: tr.kind as u32 });
+            check_range(|| format!("transitions[{i}].mask_before"), tr.mask_before as u64, 0b1111)?;
+            check_range(|| format!("transitions[{i}].mask_after"), tr.mask_after as u64, 0b1111)?;
+            if tr.mask_before == tr.mask_after {
+                return Err(ValidationError::Unchanged { field: format!("transitions[{i}].mask_after"), other: format!("transitions[{i}].mask_before") });
             }
             check_finite(|| format!("transitions[{i}].time_s"), &[tr.time_s])?;
             check_finite(|| format!("transitions[{i}].x_minus"), &tr.x_minus)?;
