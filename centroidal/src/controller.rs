@@ -109,6 +109,9 @@ pub struct Locomotion {
     pub forces: [Vector3<f64>; NUM_LEGS],
     /// Legs treated as stance on the current tick.
     pub stance: u8,
+    /// What each leg was asked to do on the current tick (stance: its force; swing or a lost
+    /// stance foot: the foot target). Meaningless once the stand fallback has latched.
+    pub tasks: [LegTask; NUM_LEGS],
     model: Model,
     data: Data,
     map: MotorMap,
@@ -129,6 +132,8 @@ pub struct Locomotion {
     xref: [SVector<f64, NX>; MAX_HORIZON],
     table: [u8; MAX_HORIZON],
     gravity: DVector<f64>,
+    feet_p: [Vector3<f64>; NUM_LEGS],
+    feet_v: [Vector3<f64>; NUM_LEGS],
 }
 
 fn wrap(a: f64) -> f64 {
@@ -157,6 +162,7 @@ impl Locomotion {
             last_error: None,
             forces: [Vector3::zeros(); NUM_LEGS],
             stance: 0b1111,
+            tasks: [LegTask::Force(Vector3::zeros()); NUM_LEGS],
             mpc: ConvexMpc::new(body, s.mpc),
             iqp: InstantQp::new(body, s.iqp),
             com_offset_b: com - base,
@@ -172,11 +178,26 @@ impl Locomotion {
             xref: [SVector::zeros(); MAX_HORIZON],
             table: [0; MAX_HORIZON],
             gravity: DVector::zeros(model.nv),
+            feet_p: [Vector3::zeros(); NUM_LEGS],
+            feet_v: [Vector3::zeros(); NUM_LEGS],
             model,
             data,
             map,
             s,
         })
+    }
+
+    /// The kinematics of the current tick, as [`leg_torques`] used them: the stacked world foot
+    /// Jacobian (12 × 18, rows 3i.. = SDK foot i, columns in the model's velocity order), foot
+    /// centres and velocities (world), and the gravity torques (model order). A planner that
+    /// encodes the tick's command for another process (the baselines' `Trajectory`) reads them.
+    pub fn kinematics(&self) -> (&nalgebra::DMatrix<f64>, &[Vector3<f64>; NUM_LEGS], &[Vector3<f64>; NUM_LEGS], &DVector<f64>) {
+        (&self.data.feet.jacobian, &self.feet_p, &self.feet_v, &self.gravity)
+    }
+
+    /// The motor map (SDK motor → model index).
+    pub fn motor_map(&self) -> &MotorMap {
+        &self.map
     }
 
     /// The stand fallback's command.
@@ -233,6 +254,7 @@ impl Locomotion {
         dynamics::foot_kinematics(&self.model, &mut self.data, q, v)?;
         let feet_p: [Vector3<f64>; 4] = std::array::from_fn(|i| self.data.feet.position[i]);
         let feet_v: [Vector3<f64>; 4] = std::array::from_fn(|i| self.data.feet.velocity[i]);
+        (self.feet_p, self.feet_v) = (feet_p, feet_v);
 
         // Stance set and swing targets.
         let ground = robot::FOOT_RADIUS - 0.005;
@@ -345,6 +367,7 @@ impl Locomotion {
                 tasks[i] = LegTask::Force(self.forces[i]);
             }
         }
+        self.tasks = tasks;
         let jac = &self.data.feet.jacobian;
         Ok(leg_torques(&self.map, jac, &feet_p, &feet_v, &self.gravity, &tasks, &self.s.legs))
     }

@@ -1,0 +1,5 @@
+//! The Instant QP baseline as a planner process (see `baselines::process`).
+
+fn main() {
+    baselines::process::main(centroidal::PlannerKind::InstantQp);
+}
