@@ -261,3 +261,23 @@ fn the_hybrid_update_compares_a_late_impact_with_the_forward_extension_of_the_sa
     // Beyond max_extension the update falls back to the knot.
     assert_eq!(sut.target(i, BallMode::Falling, true, 0.001).0, target.xs[i]);
 }
+
+#[test]
+fn the_tracking_gains_are_the_knots_own_after_a_backward_pass_and_the_rolled_out_ones_after_a_new_iterate() {
+    let (mut s, x0, u) = table1_problem(1, 1, Table1Method::Xi);
+    s.settings.extension = hilqr::ExtensionRule::ByMode;
+    s.solve(&x0, BallMode::Falling, &u).expect("solve");
+    // Converged: the last backward pass was linearised at the solution.
+    assert!((0..s.horizon()).all(|k| s.tracking_gain_knot(k) == k));
+    // A warm start from lower down impacts earlier and follows the backward extension; with no
+    // iteration after it, the gains are still the previous solution's.
+    s.settings.max_iterations = 0;
+    let mut lower = x0;
+    lower[0] *= 0.8;
+    s.solve_warm(&lower, BallMode::Falling).expect("warm");
+    let rolled: Vec<usize> = (0..s.horizon()).map(|k| s.reference_rollout().gain_knots[k]).collect();
+    assert!(rolled.iter().enumerate().any(|(k, &g)| g != k), "the test needs an extension to be followed");
+    assert!((0..s.horizon()).all(|k| s.tracking_gain_knot(k) == rolled[k]));
+    s.compute_gains().expect("gains");
+    assert!((0..s.horizon()).all(|k| s.tracking_gain_knot(k) == k));
+}

@@ -13,6 +13,7 @@
 #![warn(missing_docs)]
 
 pub mod cost;
+pub mod mpc;
 pub mod prediction;
 pub mod problem;
 pub mod rollout;
@@ -21,6 +22,7 @@ pub mod system;
 pub mod target;
 
 pub use cost::{A1Cost, A1Weights};
+pub use mpc::{MpcSettings, StandMpc};
 pub use problem::{A1Solver, ProblemError, ProblemSettings, StandProblem};
 pub use rollout::{SimRollout, SimRolloutSettings};
 pub use system::{A1Data, A1Settings, Torques, A1};

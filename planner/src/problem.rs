@@ -155,6 +155,29 @@ impl StandProblem {
         t.recount_transitions();
     }
 
+    /// After `Solver::shift_horizon`, overwrites the freed knots `from..` (states from
+    /// `from + 1`, inputs, modes and gains from `from`) with the target and its gain schedule.
+    pub fn fill_tail(&mut self, from: usize) {
+        let reference = Arc::clone(&self.reference);
+        let n = self.solver.horizon();
+        let t = self.solver.trajectory_mut();
+        for k in (from + 1).min(n + 1)..=n {
+            t.xs[k] = reference.state(k);
+            t.modes[k] = reference.mode(k);
+        }
+        for k in from..n {
+            t.us[k] = reference.input(k);
+            t.events[k].clear();
+        }
+        t.recount_transitions();
+        let rc = self.solver.reference_candidate_mut().gains.clone();
+        let g = self.solver.gains_mut();
+        for k in from..n {
+            g.K[k] = rc.K[k];
+            g.k[k] = rc.k[k];
+        }
+    }
+
     /// Solves from (x₀, mode₀): the target's gain schedule rolled out from x₀ is the first
     /// iterate (see the module docs). Can be called again from another start.
     pub fn solve(&mut self, x0: &State, mode0: StanceSet) -> Result<SolveReport<StanceSet>, SolverError> {

@@ -59,6 +59,10 @@ where
     pub(super) pool: Option<Arc<rayon::ThreadPool>>,
     on_iterate: Option<IterateCallback<S::Mode, NX, NDX, NU>>,
     pub(super) cancel: CancelToken,
+    /// True while `gains` come from a backward pass linearised at the current reference (so
+    /// K_k tracks knot k); false after a new reference was swapped in, whose own rollout
+    /// applied `gains.K[reference.gain_knots[k]]`.
+    gains_at_reference: bool,
 }
 
 impl<S, C, const NX: usize, const NDX: usize, const NU: usize> Solver<S, C, NX, NDX, NU, EventDrivenRollout>
@@ -120,6 +124,7 @@ where
             pool: None,
             on_iterate: None,
             cancel: CancelToken::new(),
+            gains_at_reference: false,
             rollout,
             system,
             cost,
@@ -169,6 +174,19 @@ where
     pub fn set_iterate_callback(&mut self, callback: Option<IterateCallback<S::Mode, NX, NDX, NU>>) {
         self.on_iterate = callback;
     }
+    /// The knot of [`Solver::gains`] whose K tracks the current reference at knot `k` (what a
+    /// tracker should apply there): `k` itself when the last backward pass was linearised at
+    /// this reference, else the knot whose gains the reference's own rollout applied
+    /// (`gain_knots[k]`; it differs from `k` where that rollout followed an extension). After
+    /// a solve that ended right after an accepted step the gains are the previous pass's.
+    pub fn tracking_gain_knot(&self, k: usize) -> usize {
+        if self.gains_at_reference {
+            k
+        } else {
+            self.reference.gain_knots.get(k).copied().unwrap_or(k)
+        }
+    }
+
     /// A handle that cancels the solve in progress (from any thread).
     pub fn cancel_token(&self) -> CancelToken {
         self.cancel.clone()
@@ -255,6 +273,7 @@ where
             return Ok(self.report(SolveStatus::NumericalFailure, 0, f64::INFINITY, 0.0, start));
         };
         std::mem::swap(&mut self.reference, &mut self.slots[w].buffer);
+        self.gains_at_reference = false;
         if self.candidates[w] == Candidate::Reference {
             self.gains.K.copy_from_slice(&self.reference_candidate.gains.K);
             self.gains.k.copy_from_slice(&self.reference_candidate.gains.k);
@@ -273,7 +292,10 @@ where
         let mut mu_step = 1.0f64;
         loop {
             match backward::backward_pass_with_forces(&self.cost, &self.reference.traj, &self.reference.contact_forces, self.reference.forces_per_knot, &self.a, &self.b, &self.pre_maps, mu, &mut self.gains) {
-                Ok(r) => return Ok(r),
+                Ok(r) => {
+                    self.gains_at_reference = true;
+                    return Ok(r);
+                }
                 Err(e) => {
                     mu_step = mu_step.max(1.0) * reg.factor;
                     mu = (mu * mu_step).max(reg.mu_min);
@@ -290,6 +312,7 @@ where
         self.mode0 = mode0;
         self.history.clear();
         self.cancel.clear();
+        self.gains_at_reference = false;
         self.ensure_slots(self.slots_needed());
     }
 
@@ -382,7 +405,10 @@ where
             // Backward pass, raising μ until Q_uu + μI is positive definite.
             let red = loop {
                 match backward::backward_pass_with_forces(&self.cost, &self.reference.traj, &self.reference.contact_forces, self.reference.forces_per_knot, &self.a, &self.b, &self.pre_maps, mu, &mut self.gains) {
-                    Ok(r) => break Some(r),
+                    Ok(r) => {
+                        self.gains_at_reference = true;
+                        break Some(r);
+                    }
                     Err(_) => {
                         mu_step = mu_step.max(1.0) * reg.factor;
                         mu = (mu * mu_step).max(reg.mu_min);
@@ -410,6 +436,7 @@ where
             match outcome {
                 LineSearchOutcome::Accepted { slot, candidate } => {
                     std::mem::swap(&mut self.reference, &mut self.slots[slot].buffer);
+                    self.gains_at_reference = false;
                     self.adopt_iterate();
                     self.linearize_reference();
                     // Decrease μ (Tassa et al.).

@@ -1,0 +1,104 @@
+//! HiLQR MPC on the stand target (paper IV-B, IV-D): receding-horizon solves from measured
+//! states at arbitrary robot times, warm-started from the previous solution.
+//!
+//! Per [`StandMpc::solve`] at robot time t from (x, mode):
+//! - **warm start**: the previous solution is shifted by the knots elapsed, k = round((t − t_prev)/Δ)
+//!   (its buffers and gains rotated in place), and the k freed tail knots are filled from the
+//!   target with the target's gain schedule; the plan's knot 0 is put at t itself — in real time
+//!   the state's time is not a knot time, so the shifted policy is resampled to the nearest knot
+//!   (at most Δ/2 of timing error in its feedforward, while its feedback acts from the measured
+//!   state). A jump backwards, or past the horizon, restarts from the target;
+//! - the α = 0 rollout of the shifted policy from x and the target with its gain schedule
+//!   (computed once, at construction) compete as the first iterate (`Solver::solve_warm`), and
+//!   the target stays a candidate of every line search;
+//! - iterations until convergence, the iteration cap, the wall-clock budget (0.25 s by default,
+//!   IV-D) or cancellation, whichever comes first.
+//!
+//! The stand target is the same at every knot, so the target's time index plays no role here;
+//! a walking target would map t to its own knots (issue 17).
+
+use crate::problem::{ProblemError, ProblemSettings, StandProblem};
+use crate::system::A1;
+use dynamics::chart::State;
+use dynamics::StanceSet;
+use hilqr::solver::SolveReport;
+use hilqr::SolverError;
+use std::sync::Arc;
+use std::time::Duration;
+
+/// MPC settings on top of the problem's.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MpcSettings {
+    /// The problem (horizon, Δ, substeps, weights, iterations per solve, ...).
+    pub problem: ProblemSettings,
+    /// Wall-clock budget of one solve (`None`: iteration cap only, what a deterministic
+    /// lock-step run needs). Default 0.25 s (IV-D).
+    pub budget: Option<Duration>,
+}
+
+impl Default for MpcSettings {
+    fn default() -> Self {
+        Self { problem: ProblemSettings::default(), budget: Some(Duration::from_millis(250)) }
+    }
+}
+
+/// The receding-horizon controller on the stand target.
+pub struct StandMpc {
+    /// The problem (solver, stand, target).
+    pub problem: StandProblem,
+    settings: MpcSettings,
+    last_t: Option<f64>,
+    warm_starts: u64,
+    cold_starts: u64,
+}
+
+impl StandMpc {
+    /// Builds the problem and the target's gain schedule once.
+    pub fn new(a1: &A1, settings: MpcSettings, pool: Option<Arc<rayon::ThreadPool>>) -> Result<Self, ProblemError> {
+        let mut problem = StandProblem::new(a1, &settings.problem, pool)?;
+        problem.solver.settings.time_budget = settings.budget;
+        Ok(Self { problem, settings, last_t: None, warm_starts: 0, cold_starts: 0 })
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &MpcSettings {
+        &self.settings
+    }
+
+    /// Solves the horizon that starts at robot time `t` (s) from (x, mode); see the module docs.
+    pub fn solve(&mut self, t: f64, x: &State, mode: StanceSet) -> Result<SolveReport<StanceSet>, SolverError> {
+        let dt = self.settings.problem.dt;
+        let n = self.settings.problem.horizon;
+        let elapsed = self.last_t.map(|p| ((t - p) / dt).round());
+        let report = match elapsed {
+            Some(k) if k >= 0.0 && (k as usize) < n => {
+                let k = k as usize;
+                self.problem.solver.shift_horizon(k);
+                self.problem.fill_tail(n - k);
+                self.problem.solver.trajectory_mut().t0 = t;
+                self.warm_starts += 1;
+                self.problem.solver.solve_warm(x, mode)
+            }
+            _ => {
+                self.cold_starts += 1;
+                // The rollouts stamp events on the iterate's clock: start it at t.
+                self.problem.solver.trajectory_mut().t0 = t;
+                self.problem.solve(x, mode)
+            }
+        };
+        if report.is_ok() {
+            self.last_t = Some(t);
+        }
+        report
+    }
+
+    /// Forgets the previous solution: the next solve starts from the target.
+    pub fn reset(&mut self) {
+        self.last_t = None;
+    }
+
+    /// (warm starts, cold starts) so far.
+    pub fn starts(&self) -> (u64, u64) {
+        (self.warm_starts, self.cold_starts)
+    }
+}

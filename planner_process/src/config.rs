@@ -1,0 +1,164 @@
+//! The planner's settings file (TOML, optional and partial; `--print-config` shows it).
+//!
+//! Two clocks, as in `sim_bridge`:
+//! - **lock-step** (the simulator waits at every gate for a final plan that answers its state):
+//!   a solve starts only from an estimate on the gate grid (`solve-grid-ms`, the knot Δ), so
+//!   every gate costs one solve, and a solve ends on the iteration cap alone — no wall-clock
+//!   budget, no cancellation — so a run is the same on a loaded and an idle machine;
+//! - **real time**: every solve starts from the newest estimate, ends on the 0.25 s budget
+//!   (IV-D) or the iteration cap, publishes each improved iterate at once, and is cancelled
+//!   when the robot's contact mask changes under it (the replan trigger).
+
+use serde::{Deserialize, Serialize};
+
+/// The clock the stack runs on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum Clock {
+    /// Deterministic: solves on the gate grid, iteration cap only.
+    LockStep,
+    /// Wall clock: newest state, budget, intermediate iterates, cancellation.
+    RealTime,
+}
+
+/// Settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, rename_all = "kebab-case", deny_unknown_fields)]
+pub struct PlannerConfig {
+    /// Knot intervals of the horizon (≤ 64, the message's knots). Default 50 (0.5 s).
+    pub horizon: usize,
+    /// Knot interval Δ, ms. Default 10.
+    pub knot_ms: f64,
+    /// Simulator substeps per knot in the line search's rollouts. Default 10 (1 ms, the plant's).
+    pub substeps: usize,
+    /// Step sizes of the parallel line search. Default 12 (the paper's).
+    pub step_sizes: usize,
+    /// Iterations per solve in lock-step (where there is no budget). Default 4: about what
+    /// the 0.25 s budget allows in real time on this machine (44-74 ms per iteration).
+    pub lock_step_iterations: usize,
+    /// Iteration cap per solve in real time. Default 30.
+    pub real_time_iterations: usize,
+    /// Wall-clock budget of a real-time solve, ms. Default 250 (IV-D).
+    pub budget_ms: f64,
+    /// Lock-step: solve only from estimates whose robot time is a multiple of this (the bridge's
+    /// gate period). Default 10.
+    pub solve_grid_ms: f64,
+    /// Real time: publish every improved iterate (intermediate plans). Default true.
+    pub publish_intermediate: bool,
+    /// Real time: cancel a solve when the estimated contact mask changes. Default true.
+    pub cancel_on_contact_change: bool,
+    /// Threads of the planner's own rayon pool (line search, linearisation). Default 2.
+    pub threads: usize,
+    /// Cores the pool's threads are pinned to, round robin (empty: not pinned). The 1 kHz
+    /// processes keep theirs.
+    pub cores: Vec<usize>,
+    /// Estimates older than this (wall clock, from the estimator's stamp to receipt) are not
+    /// planned from in real time, ms. Default 50.
+    pub max_estimate_age_ms: f64,
+    /// Objective weights.
+    pub weights: planner::A1Weights,
+}
+
+impl Default for PlannerConfig {
+    fn default() -> Self {
+        let p = planner::ProblemSettings::default();
+        Self {
+            horizon: p.horizon,
+            knot_ms: p.dt * 1e3,
+            substeps: p.substeps,
+            step_sizes: p.step_sizes,
+            lock_step_iterations: 4,
+            real_time_iterations: p.max_iterations,
+            budget_ms: 250.0,
+            solve_grid_ms: 10.0,
+            publish_intermediate: true,
+            cancel_on_contact_change: true,
+            threads: 2,
+            cores: Vec::new(),
+            max_estimate_age_ms: 50.0,
+            weights: p.weights,
+        }
+    }
+}
+
+/// A setting that cannot work.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{0}")]
+pub struct ConfigError(pub String);
+
+impl PlannerConfig {
+    /// Checks the settings and builds the MPC's for `clock`.
+    pub fn mpc_settings(&self, clock: Clock) -> Result<planner::MpcSettings, ConfigError> {
+        let bad = |s: String| Err(ConfigError(s));
+        if self.horizon == 0 || self.horizon > msgs::MAX_KNOTS {
+            return bad(format!("horizon = {} (1 ..= {})", self.horizon, msgs::MAX_KNOTS));
+        }
+        if !(self.knot_ms.is_finite() && self.knot_ms > 0.0 && self.knot_ms <= 100.0) {
+            return bad(format!("knot-ms = {} (0 < Δ ≤ 100)", self.knot_ms));
+        }
+        if self.substeps == 0 || self.step_sizes == 0 || self.threads == 0 {
+            return bad("substeps, step-sizes and threads must be positive".into());
+        }
+        if !(self.solve_grid_ms.is_finite() && self.solve_grid_ms >= 0.0) || !(self.budget_ms.is_finite() && self.budget_ms > 0.0) {
+            return bad(format!("solve-grid-ms = {}, budget-ms = {}", self.solve_grid_ms, self.budget_ms));
+        }
+        let mut problem = planner::ProblemSettings {
+            horizon: self.horizon,
+            dt: self.knot_ms * 1e-3,
+            substeps: self.substeps,
+            step_sizes: self.step_sizes,
+            weights: self.weights,
+            ..planner::ProblemSettings::default()
+        };
+        let budget = match clock {
+            Clock::LockStep => {
+                problem.max_iterations = self.lock_step_iterations;
+                None
+            }
+            Clock::RealTime => {
+                problem.max_iterations = self.real_time_iterations;
+                Some(std::time::Duration::from_secs_f64(self.budget_ms * 1e-3))
+            }
+        };
+        Ok(planner::MpcSettings { problem, budget })
+    }
+
+    /// Lock-step: whether an estimate at robot time `t_ns` starts a solve.
+    pub fn on_grid(&self, t_ns: u64) -> bool {
+        let grid = (self.solve_grid_ms * 1e6).round() as u64;
+        grid == 0 || t_ns % grid == 0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lock_step_has_no_budget_and_real_time_has_the_papers_cutoff() {
+        let c = PlannerConfig::default();
+        let l = c.mpc_settings(Clock::LockStep).unwrap();
+        let r = c.mpc_settings(Clock::RealTime).unwrap();
+        assert_eq!(l.budget, None);
+        assert_eq!(l.problem.max_iterations, 4);
+        assert_eq!(r.budget, Some(std::time::Duration::from_millis(250)));
+        assert_eq!(r.problem.max_iterations, 30);
+    }
+
+    #[test]
+    fn the_grid_admits_gate_states_only() {
+        let c = PlannerConfig::default();
+        assert!(c.on_grid(2_000_000_000));
+        assert!(c.on_grid(2_010_000_000));
+        assert!(!c.on_grid(2_001_000_000));
+    }
+
+    #[test]
+    fn impossible_settings_are_refused() {
+        for f in [|c: &mut PlannerConfig| c.horizon = 65, |c: &mut PlannerConfig| c.knot_ms = f64::NAN, |c: &mut PlannerConfig| c.threads = 0] {
+            let mut c = PlannerConfig::default();
+            f(&mut c);
+            assert!(c.mpc_settings(Clock::RealTime).is_err());
+        }
+    }
+}
