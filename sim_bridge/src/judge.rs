@@ -8,15 +8,31 @@
 //!   largest foot reported);
 //! - **final offset**: horizontal distance of the base from its initial position at the end;
 //! - **end-to-end latency**: wall time from publishing a `LowState` to receiving the `LowCmd` that
-//!   answers its robot time.
+//!   answers its robot time;
+//! - **mean forward speed** over the steady part: base displacement along the initial heading
+//!   from the steady part's start to the last tick, over that time. The steady part starts at
+//!   [`Judge::with_steady_from_s`] (robot time) or, by default, halfway through the run (a walk
+//!   that stands 0.5 s and ramps up for 1 s is steady in its second half);
+//! - **lateral drift**: |base displacement perpendicular to the initial heading| at the last tick
+//!   (where the robot ended up sideways; the largest excursion is the lateral deviation);
+//! - **contact changes after the push**: liftoffs plus touchdowns of the true feet (bits of the
+//!   simulator's contact mask that flip between ticks) from the first push on; 0 without a push.
+//!   A robot standing through a push that needs no step scores 0; one that steps to recover, the
+//!   steps it took (two per step).
 
 use std::time::Instant;
 
 use nalgebra::{UnitQuaternion, Vector3};
 use robot::NUM_LEGS;
 use serde::Serialize;
+use sim::scenario::FiredEvent;
 
 const LATENCY_SLOTS: usize = 256;
+
+/// Samples of the forward position kept for the default steady part (its start is only known at
+/// the end). When full, every other sample is dropped and the stride doubles: bounded memory for
+/// any run length, and at 10 s still a sample every 4 ms.
+const TRACK_SAMPLES: usize = 4096;
 
 /// What the referee measured.
 #[derive(Debug, Clone, Copy, Default, Serialize, PartialEq)]
@@ -37,12 +53,31 @@ pub struct Verdict {
     pub end_to_end_latency_p50_us: f64,
     /// 99th percentile of the same, µs.
     pub end_to_end_latency_p99_us: f64,
+    /// Mean forward speed along the initial heading over the steady part, m/s (0 if that part is
+    /// empty).
+    pub mean_forward_speed_mps: f64,
+    /// Robot time the steady part started, s.
+    pub steady_from_s: f64,
+    /// |Lateral displacement| from the start at the last tick, m.
+    pub lateral_drift_m: f64,
+    /// Liftoffs plus touchdowns of the true feet after the first push (0 without a push).
+    pub contact_changes_after_push: u64,
 }
 
 /// Accumulates the verdict tick by tick.
 pub struct Judge {
     start: Option<(Vector3<f64>, f64)>,
     verdict: Verdict,
+    steady_from_ns: Option<u64>,
+    /// (robot time, forward displacement) at the explicit steady start.
+    steady_start: Option<(u64, f64)>,
+    /// (robot time, forward displacement) every `stride` observations, for the default start.
+    track: Vec<(u64, f64)>,
+    stride: u64,
+    observed: u64,
+    last: Option<(u64, f64)>,
+    pushed: bool,
+    last_mask: Option<u8>,
     last_feet: [Option<Vector3<f64>>; NUM_LEGS],
     slip: [f64; NUM_LEGS],
     published: [(u64, Option<Instant>); LATENCY_SLOTS],
@@ -61,6 +96,14 @@ impl Judge {
         Self {
             start: None,
             verdict: Verdict { min_trunk_height_m: f64::INFINITY, ..Default::default() },
+            steady_from_ns: None,
+            steady_start: None,
+            track: Vec::with_capacity(TRACK_SAMPLES),
+            stride: 1,
+            observed: 0,
+            last: None,
+            pushed: false,
+            last_mask: None,
             last_feet: [None; NUM_LEGS],
             slip: [0.0; NUM_LEGS],
             published: [(0, None); LATENCY_SLOTS],
@@ -68,16 +111,40 @@ impl Judge {
         }
     }
 
-    /// Observe the true state after a tick: base position and orientation, foot contact points and
-    /// the contact mask.
-    pub fn observe(&mut self, p: Vector3<f64>, rot: &UnitQuaternion<f64>, feet: &[Vector3<f64>; NUM_LEGS], mask: u8) {
+    /// A referee whose steady part starts at robot time `t_s` (instead of halfway through the
+    /// run). A negative or non-finite time means the default.
+    pub fn with_steady_from_s(t_s: f64) -> Self {
+        let mut j = Self::new();
+        j.steady_from_ns = (t_s.is_finite() && t_s >= 0.0).then(|| (t_s * 1e9).round() as u64);
+        j
+    }
+
+    /// A scenario event of the tick about to be observed (pushes start the contact count).
+    pub fn event(&mut self, e: &FiredEvent) {
+        if matches!(e, FiredEvent::Push { .. }) {
+            self.pushed = true;
+        }
+    }
+
+    /// Observe the true state after the tick at robot time `t_ns`: base position and orientation,
+    /// foot contact points and the contact mask.
+    pub fn observe(&mut self, t_ns: u64, p: Vector3<f64>, rot: &UnitQuaternion<f64>, feet: &[Vector3<f64>; NUM_LEGS], mask: u8) {
         let q = [rot.i, rot.j, rot.k, rot.w];
         let yaw = robot::attitude::yaw(&q);
         let (p0, yaw0) = *self.start.get_or_insert((p, yaw));
         let d = p - p0;
         let lateral = -yaw0.sin() * d.x + yaw0.cos() * d.y;
+        let forward = yaw0.cos() * d.x + yaw0.sin() * d.y;
+        self.track_forward(t_ns, forward);
+        if self.pushed {
+            if let Some(m) = self.last_mask {
+                self.verdict.contact_changes_after_push += u64::from((m ^ mask).count_ones());
+            }
+        }
+        self.last_mask = Some(mask);
         let v = &mut self.verdict;
         v.max_lateral_dev_m = v.max_lateral_dev_m.max(lateral.abs());
+        v.lateral_drift_m = lateral.abs();
         v.final_offset_m = (d.x * d.x + d.y * d.y).sqrt();
         v.min_trunk_height_m = v.min_trunk_height_m.min(p.z);
         let fall = robot::fall::FallCheck::of(&[p.x, p.y, p.z], &q, 0.0);
@@ -111,6 +178,42 @@ impl Judge {
         }
     }
 
+    fn track_forward(&mut self, t_ns: u64, forward: f64) {
+        self.last = Some((t_ns, forward));
+        if let Some(from) = self.steady_from_ns {
+            if t_ns >= from && self.steady_start.is_none() {
+                self.steady_start = Some((t_ns, forward));
+            }
+            return;
+        }
+        if self.observed % self.stride == 0 {
+            if self.track.len() == TRACK_SAMPLES {
+                // Keep the samples at multiples of the doubled stride (even positions).
+                let mut k = 0;
+                self.track.retain(|_| {
+                    k += 1;
+                    k % 2 == 1
+                });
+                self.stride *= 2;
+            }
+            if self.observed % self.stride == 0 {
+                self.track.push((t_ns, forward));
+            }
+        }
+        self.observed += 1;
+    }
+
+    /// (robot time, forward displacement) where the steady part starts, if it has.
+    fn steady_start(&self) -> Option<(u64, f64)> {
+        if self.steady_from_ns.is_some() {
+            return self.steady_start;
+        }
+        let (first, _) = *self.track.first()?;
+        let (end, _) = self.last?;
+        let half = first + (end - first) / 2;
+        self.track.iter().find(|(t, _)| *t >= half).copied()
+    }
+
     fn slot(t_ns: u64) -> usize {
         ((t_ns / 1_000_000) as usize) % LATENCY_SLOTS
     }
@@ -120,6 +223,12 @@ impl Judge {
         let mut v = self.verdict;
         if !v.min_trunk_height_m.is_finite() {
             v.min_trunk_height_m = 0.0;
+        }
+        if let (Some((t0, x0)), Some((t1, x1))) = (self.steady_start(), self.last) {
+            v.steady_from_s = t0 as f64 * 1e-9;
+            if t1 > t0 {
+                v.mean_forward_speed_mps = (x1 - x0) / ((t1 - t0) as f64 * 1e-9);
+            }
         }
         if !self.latencies_us.is_empty() {
             let mut l = self.latencies_us.clone();
@@ -136,6 +245,8 @@ impl Judge {
 mod tests {
     use super::*;
 
+    const MS: u64 = 1_000_000;
+
     fn feet() -> [Vector3<f64>; 4] {
         [Vector3::new(0.18, -0.13, 0.0), Vector3::new(0.18, 0.13, 0.0), Vector3::new(-0.18, -0.13, 0.0), Vector3::new(-0.18, 0.13, 0.0)]
     }
@@ -143,8 +254,8 @@ mod tests {
     #[test]
     fn standing_still_is_no_fall_no_slip_no_deviation() {
         let mut j = Judge::new();
-        for _ in 0..10 {
-            j.observe(Vector3::new(0.0, 0.0, 0.28), &UnitQuaternion::identity(), &feet(), 0b1111);
+        for k in 0..10 {
+            j.observe(k * MS, Vector3::new(0.0, 0.0, 0.28), &UnitQuaternion::identity(), &feet(), 0b1111);
         }
         let v = j.verdict();
         assert!(!v.fell && v.max_lateral_dev_m == 0.0 && v.max_foot_slip_m == 0.0);
@@ -153,11 +264,11 @@ mod tests {
     #[test]
     fn low_trunk_tilt_and_sliding_feet_are_detected() {
         let mut j = Judge::new();
-        j.observe(Vector3::new(0.0, 0.0, 0.28), &UnitQuaternion::identity(), &feet(), 0b1111);
+        j.observe(0, Vector3::new(0.0, 0.0, 0.28), &UnitQuaternion::identity(), &feet(), 0b1111);
         let mut f = feet();
         f[0].y += 0.03; // FR slides 3 cm in contact
         f[1].z = 0.05; // FL in the air moves without counting
-        j.observe(Vector3::new(0.0, 0.05, 0.28), &UnitQuaternion::identity(), &f, 0b1101);
+        j.observe(MS, Vector3::new(0.0, 0.05, 0.28), &UnitQuaternion::identity(), &f, 0b1101);
         let v = j.verdict();
         assert!((v.max_foot_slip_m - 0.03).abs() < 1e-12 && (v.max_lateral_dev_m - 0.05).abs() < 1e-12 && !v.fell);
     }
@@ -174,9 +285,9 @@ mod tests {
         ];
         for (rule, z, rot) in poses {
             let mut j = Judge::new();
-            j.observe(Vector3::new(0.0, 0.0, 0.28), &UnitQuaternion::identity(), &feet(), 0b1111);
+            j.observe(0, Vector3::new(0.0, 0.0, 0.28), &UnitQuaternion::identity(), &feet(), 0b1111);
             assert!(!j.verdict().fell);
-            j.observe(Vector3::new(0.0, 0.0, z), &rot, &feet(), 0b1111);
+            j.observe(MS, Vector3::new(0.0, 0.0, z), &rot, &feet(), 0b1111);
             let v = j.verdict();
             let (roll, pitch, _) = rot.euler_angles();
             let others_hold = match rule {
@@ -208,5 +319,80 @@ mod tests {
         let v = j.verdict();
         assert!((v.end_to_end_latency_p50_us - 40.0).abs() < 1.0);
         assert!((v.end_to_end_latency_p99_us - 40.0).abs() < 1.0);
+    }
+
+    /// Stands 2 s, then moves at 0.3 m/s along the heading (yaw 90°: world +y), 10 s at 1 kHz.
+    fn walk(j: &mut Judge) {
+        let rot = UnitQuaternion::from_euler_angles(0.0, 0.0, std::f64::consts::FRAC_PI_2);
+        for k in 0..10_000u64 {
+            let t = k as f64 * 1e-3;
+            let fwd = 0.3 * (t - 2.0).max(0.0);
+            // Forward is world +y; a sideways (world −x) creep of 1 mm/s is lateral.
+            j.observe(k * MS, Vector3::new(1.0 - 0.001 * t, 2.0 + fwd, 0.28), &rot, &feet(), 0b1111);
+        }
+    }
+
+    #[test]
+    fn forward_speed_is_along_the_initial_heading_over_the_last_half() {
+        let mut j = Judge::new();
+        walk(&mut j);
+        let v = j.verdict();
+        // The last half is [5, 10) s: 0.3 m/s; the whole run would give 0.24 m/s.
+        assert!((v.steady_from_s - 5.0).abs() < 0.01, "{}", v.steady_from_s);
+        assert!((v.mean_forward_speed_mps - 0.3).abs() < 1e-6, "{}", v.mean_forward_speed_mps);
+        // Bounded memory: 10 000 ticks in at most TRACK_SAMPLES samples.
+        assert!(j.track.len() <= TRACK_SAMPLES && j.stride > 1);
+    }
+
+    #[test]
+    fn an_explicit_steady_start_is_honoured() {
+        let mut j = Judge::with_steady_from_s(1.0);
+        walk(&mut j);
+        let v = j.verdict();
+        // From 1 s: 2.4 m in 9 s (one of them standing).
+        assert!((v.steady_from_s - 1.0).abs() < 1e-9);
+        assert!((v.mean_forward_speed_mps - 2.4 / 8.999).abs() < 1e-3, "{}", v.mean_forward_speed_mps);
+        // Nothing observed yet: no speed, no NaN.
+        assert_eq!(Judge::new().verdict().mean_forward_speed_mps, 0.0);
+    }
+
+    #[test]
+    fn lateral_drift_is_where_the_base_ends_sideways() {
+        let mut j = Judge::new();
+        walk(&mut j);
+        let v = j.verdict();
+        // 1 mm/s sideways for 9.999 s, perpendicular to the heading (world −x here).
+        assert!((v.lateral_drift_m - 0.009999).abs() < 1e-9, "{}", v.lateral_drift_m);
+        // Out 10 cm and back to 2 cm: the drift is 2 cm, the deviation 10 cm.
+        let mut j = Judge::new();
+        for (k, y) in [0.0, 0.1, 0.02].iter().enumerate() {
+            j.observe(k as u64 * MS, Vector3::new(0.3, *y, 0.28), &UnitQuaternion::identity(), &feet(), 0b1111);
+        }
+        let v = j.verdict();
+        assert!((v.lateral_drift_m - 0.02).abs() < 1e-12 && (v.max_lateral_dev_m - 0.1).abs() < 1e-12, "{v:?}");
+    }
+
+    #[test]
+    fn contact_changes_count_from_the_first_push_only() {
+        let masks = [0b1111u8, 0b1001, 0b1111, 0b0110, 0b1111, 0b1111];
+        let run = |events: &[(usize, FiredEvent)]| {
+            let mut j = Judge::new();
+            for (k, m) in masks.iter().enumerate() {
+                for (_, e) in events.iter().filter(|(at, _)| *at == k) {
+                    j.event(e);
+                }
+                j.observe(k as u64 * MS, Vector3::new(0.0, 0.0, 0.28), &UnitQuaternion::identity(), &feet(), *m);
+            }
+            j.verdict().contact_changes_after_push
+        };
+        let push = FiredEvent::Push { delta_v: [0.0, 0.5, 0.0] };
+        assert_eq!(run(&[]), 0, "no push: no count, however the feet step");
+        assert_eq!(run(&[(0, FiredEvent::MotorBlock { duration_s: 0.1 })]), 0, "only a push starts the count");
+        // From tick 2 on: 1001→1111 (FL, RR touch down), 1111→0110 (FR, RL lift off),
+        // 0110→1111 (FR, RL touch down).
+        assert_eq!(run(&[(2, push)]), 6);
+        // A second push does not restart or double the count.
+        assert_eq!(run(&[(2, push), (4, push)]), 6);
+        assert_eq!(run(&[(0, push)]), 2 + 6);
     }
 }

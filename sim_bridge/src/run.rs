@@ -239,7 +239,10 @@ fn publish_tick(ports: &mut Ports, bridge: &mut Bridge, lp: &mut LoopState, damp
     let feet = bridge.runner().foot_positions().unwrap_or([nalgebra::Vector3::zeros(); robot::NUM_LEGS]);
     let state = bridge.state();
     let contact_points: [nalgebra::Vector3<f64>; robot::NUM_LEGS] = std::array::from_fn(|i| feet[i] - nalgebra::Vector3::z() * radius);
-    lp.judge.observe(state.base_position(), &state.base_rotation(), &contact_points, state.contact_mask);
+    for (_, e) in bridge.events() {
+        lp.judge.event(&e);
+    }
+    lp.judge.observe(t, state.base_position(), &state.base_rotation(), &contact_points, state.contact_mask);
     ports.ground_truth.publish_with(|g| crate::convert::fill_ground_truth(&mut g.state, t, header.seq, state, &map, &feet, radius))?;
     let events: [Option<(u64, sim::scenario::FiredEvent)>; crate::bridge::MAX_TICK_EVENTS] = {
         let mut a = [None; crate::bridge::MAX_TICK_EVENTS];
