@@ -17,6 +17,10 @@ use tracing::{error, info, warn};
 struct Args {
     #[command(flatten)]
     common: CommonArgs,
+    /// Override `process.stale-timeout-ms`: a lock-step simulation that pauses while the
+    /// planner solves (the gate) sends no LowState for that long, and must not look lost.
+    #[arg(long)]
+    stale_timeout_ms: Option<f64>,
 }
 
 fn main() {
@@ -30,6 +34,14 @@ fn main() {
     };
     if args.common.print_config {
         return;
+    }
+    let mut cfg = cfg;
+    if let Some(t) = args.stale_timeout_ms {
+        if !(t.is_finite() && t > 0.0) {
+            eprintln!("estimator: --stale-timeout-ms must be > 0");
+            std::process::exit(2);
+        }
+        cfg.process.stale_timeout_ms = t;
     }
     let ctx = init("estimator", &args.common);
     if let Err(e) = run(&ctx.prefix, &cfg, args.common.poll) {

@@ -99,7 +99,9 @@ pub fn run(bus: &Bus, config: &BridgeConfig, bridge: &mut Bridge) -> Result<RunS
                     drain(&mut ports, bridge, &mut lp)?;
                     let now = Instant::now();
                     let (plan_t0, plan_final) = bridge.last_plan();
-                    match lp.gate.decide(answered_at, bridge.last_answered_ns(), plan_t0, plan_final, now) {
+                    let seen = lp.last_published_ns == Some(answered_at);
+                    let decision = if seen { lp.gate.decide(answered_at, bridge.last_answered_ns(), plan_t0, plan_final, now) } else { GateDecision::Open };
+                    match decision {
                         GateDecision::Passed => {
                             paced = false;
                             break (1, false);
@@ -179,6 +181,9 @@ struct LoopState {
     slipped: u64,
     judge: crate::judge::Judge,
     gate: Gate,
+    /// Robot time of the last published LowState: the gate holds only a state the stack has
+    /// seen (before the first tick nothing was published, so nothing can answer it).
+    last_published_ns: Option<u64>,
 }
 
 impl LoopState {
@@ -197,6 +202,7 @@ impl LoopState {
             log_limit: RateLimiter::new(Duration::from_secs(1)),
             slipped: 0,
             judge: crate::judge::Judge::new(),
+            last_published_ns: None,
             gate: Gate::new(config.wait_for_trajectory, config.gate_ms, config.gate_timeout_ms, config.gate_startup_timeout_ms),
         }
     }
@@ -234,6 +240,7 @@ fn publish_tick(ports: &mut Ports, bridge: &mut Bridge, lp: &mut LoopState, damp
     let modes = bridge.motor_modes(damp);
     let header = ports.low_state.publish_with(|s| crate::convert::fill_low_state(s, t, &sensors, &modes))?;
     lp.judge.published(t, Instant::now());
+    lp.last_published_ns = Some(t);
     let map = *bridge.runner().simulator().motor_map();
     let radius = bridge.foot_radius();
     let feet = bridge.runner().foot_positions().unwrap_or([nalgebra::Vector3::zeros(); robot::NUM_LEGS]);
