@@ -12,7 +12,7 @@ use std::time::{Duration, Instant};
 use centroidal::PlannerKind;
 use clap::Parser;
 use msgs::process::{init, load_config, shutdown_requested, BusFaults, CommonArgs, JitterWindow, RateLimiter, SystemdNotify};
-use msgs::{monotonic_ns, Bus, EstimatedState, LoopStats, Trajectory, WaitOutcome};
+use msgs::{monotonic_ns, Bus, EstimatedState, LoopStats, Trajectory, WaitOutcome, HEALTH_STALE_INPUT};
 use tracing::{error, info, warn};
 
 use crate::planner::{BaselinePlanner, PlannerConfig, Skip, SolveTiming};
@@ -86,15 +86,30 @@ fn run(name: &str, prefix: &str, mut planner: BaselinePlanner, poll: bool) -> Re
                 None => std::thread::sleep(Duration::from_millis(1)),
             }
         }
-        let received = est_sub.latest_with(|e| {
-            if let Some(n) = reject_log.check() {
-                warn!(error = %e, suppressed = n, "rejected EstimatedState (no plan for it)");
+        // Drain the buffer and answer the newest estimate that is not a stale-input prediction: a
+        // planner woken late (a loaded machine) can find the estimator's predictions queued behind
+        // the real estimate of a state the lock-step simulation is holding for this very plan;
+        // answering only the newest sample would skip that estimate and leave the state unanswered.
+        let mut newest_fresh: Option<EstimatedState> = None;
+        let mut newest_any: Option<EstimatedState> = None;
+        loop {
+            let received = est_sub.receive_with(|e| {
+                if let Some(n) = reject_log.check() {
+                    warn!(error = %e, suppressed = n, "rejected EstimatedState (no plan for it)");
+                }
+            });
+            let Some(Some(sample)) = faults.check("receive EstimatedState", "no plan this tick", received) else {
+                break;
+            };
+            let e: EstimatedState = *sample;
+            if !e.has_health(HEALTH_STALE_INPUT) {
+                newest_fresh = Some(e);
             }
-        });
-        let Some(Some(sample)) = faults.check("receive EstimatedState", "no plan this tick", received) else {
+            newest_any = Some(e);
+        }
+        let Some(est) = newest_fresh.or(newest_any) else {
             continue;
         };
-        let est: EstimatedState = *sample;
         if last_seq == Some(est.header.seq) {
             continue;
         }

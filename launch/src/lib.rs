@@ -11,6 +11,8 @@ pub mod soak;
 pub mod stack;
 pub mod supervisor;
 pub mod systemd;
+pub mod variant;
 
 pub use stack::{ProcessSpec, RestartPolicy, ScenarioSpec, StackSpec, DEFAULT_STACK, DEMO_STACK};
 pub use supervisor::{Outcome, Supervisor, SUMMARY_MARKER};
+pub use variant::{RunOptions, StackClock};

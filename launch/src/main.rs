@@ -39,6 +39,18 @@ struct Args {
     /// command is answered with one JSON datagram to the sender's address.
     #[arg(long)]
     control: Option<PathBuf>,
+    /// Lateral push speed, m/s (world +y): replaces the scenario's pushes by one.
+    #[arg(long)]
+    push: Option<f64>,
+    /// Time of the push, s (default: the scenario's).
+    #[arg(long)]
+    push_at: Option<f64>,
+    /// lockstep (deterministic, the default) or realtime.
+    #[arg(long, value_parser = launch::StackClock::parse)]
+    clock: Option<launch::StackClock>,
+    /// Run without the stack's planner (the tracker's stand LQR alone, for comparison).
+    #[arg(long)]
+    no_planner: bool,
 }
 
 /// `launch systemd`: systemd units for the robot computer from a stack file.
@@ -82,7 +94,10 @@ fn systemd_main(argv: Vec<String>) {
     let a = SystemdArgs::parse_from(argv);
     let (text, source) = match StackSpec::shipped(&a.stack) {
         Some(t) => (t.to_string(), format!("launch/stacks/{}.toml", a.stack)),
-        None => (std::fs::read_to_string(&a.stack).unwrap_or_else(|e| fail(&format!("`{}` is neither a shipped stack nor a readable file: {e}", a.stack))), a.stack.clone()),
+        None => (
+            std::fs::read_to_string(&a.stack).unwrap_or_else(|e| fail(&format!("`{}` is neither a shipped stack nor a readable file: {e}", a.stack))),
+            a.stack.clone(),
+        ),
     };
     let mut stack = StackSpec::parse(&text).unwrap_or_else(|e| fail(&format!("invalid stack file: {e}")));
     if let Some(b) = a.bin_dir {
@@ -98,7 +113,8 @@ fn systemd_main(argv: Vec<String>) {
 fn damp_main(argv: Vec<String>) {
     let a = DampArgs::parse_from(argv);
     let robot: std::net::SocketAddr = a.robot_addr.parse().unwrap_or_else(|e| fail(&format!("robot address `{}`: {e}", a.robot_addr)));
-    let sock = std::net::UdpSocket::bind(&a.local_addr).or_else(|_| std::net::UdpSocket::bind("0.0.0.0:0")).unwrap_or_else(|e| fail(&format!("cannot bind: {e}")));
+    let sock =
+        std::net::UdpSocket::bind(&a.local_addr).or_else(|_| std::net::UdpSocket::bind("0.0.0.0:0")).unwrap_or_else(|e| fail(&format!("cannot bind: {e}")));
     let datagram = hal::safety::damping_datagram(a.kd).to_bytes();
     let period = Duration::from_millis(2);
     let end = Instant::now() + Duration::from_secs_f64(a.for_s);
@@ -114,7 +130,10 @@ fn damp_main(argv: Vec<String>) {
 
 /// `launch soak`: a stack in real time, sampled for growth.
 #[derive(Parser, Debug)]
-#[command(name = "launch soak", about = "Run a stack in real time and report the growth of every process's RSS and fds, the prefix's shared-memory segments and lost samples")]
+#[command(
+    name = "launch soak",
+    about = "Run a stack in real time and report the growth of every process's RSS and fds, the prefix's shared-memory segments and lost samples"
+)]
 struct SoakArgs {
     /// How long, minutes.
     #[arg(long, default_value_t = 1.0)]
@@ -151,7 +170,8 @@ fn soak_main(argv: Vec<String>) {
     let root = binaries::workspace_root().unwrap_or_else(|| fail("launch soak needs the source checkout (its stand scenario)"));
     let stand = std::fs::read_to_string(root.join("sim_bridge/scenarios/stand.toml")).unwrap_or_else(|e| fail(&format!("stand scenario: {e}")));
     let scenario = out_dir.join(format!("soak_{prefix}.toml"));
-    std::fs::write(&scenario, stand.replace("duration-s = 10.0", &format!("duration-s = {:.1}", a.minutes * 60.0 + 60.0))).unwrap_or_else(|e| fail(&e.to_string()));
+    std::fs::write(&scenario, stand.replace("duration-s = 10.0", &format!("duration-s = {:.1}", a.minutes * 60.0 + 60.0)))
+        .unwrap_or_else(|e| fail(&e.to_string()));
     for p in &mut stack.processes {
         for arg in &mut p.args {
             *arg = arg.replace("{soak_scenario}", &scenario.display().to_string());
@@ -292,25 +312,32 @@ fn main() {
         None => DEFAULT_STACK.to_string(),
     };
     let mut stack = StackSpec::parse(&text).unwrap_or_else(|e| fail(&format!("invalid stack file: {e}")));
+    let out_dir = args.out_dir.clone().unwrap_or_else(|| PathBuf::from("out").join(&stack.name));
+    std::fs::create_dir_all(&out_dir).unwrap_or_else(|e| fail(&format!("cannot create {}: {e}", out_dir.display())));
+    let opts = launch::RunOptions { push: args.push, push_at: args.push_at, clock: args.clock, no_planner: args.no_planner };
+    let root = binaries::workspace_root().unwrap_or_else(|| PathBuf::from("."));
+    let resolved = stack.resolve(&opts, &root, &out_dir).unwrap_or_else(|e| fail(&e));
     // Alternatives (`alternative_to`) are swapped in, never started with their primary.
     let alternatives: Vec<launch::ProcessSpec> = stack.processes.iter().filter(|p| p.alternative_to.is_some()).cloned().collect();
     stack.processes = stack.launched();
     let prefix = args.prefix.clone().or(stack.prefix.clone()).unwrap_or_else(|| format!("hq_{}_{}", stack.name, std::process::id()));
 
-    let out_dir = args.out_dir.clone().unwrap_or_else(|| PathBuf::from("out").join(&stack.name));
-    std::fs::create_dir_all(&out_dir).unwrap_or_else(|e| fail(&format!("cannot create {}: {e}", out_dir.display())));
     let out = out_dir.display().to_string();
     if !args.no_build {
-        let mut pkgs: Vec<&str> = stack.processes.iter().chain(&alternatives).map(|p| p.package.as_str()).chain(stack.post.iter().map(|p| p.package.as_str())).collect();
+        let mut pkgs: Vec<&str> =
+            stack.processes.iter().chain(&alternatives).map(|p| p.package.as_str()).chain(stack.post.iter().map(|p| p.package.as_str())).collect();
         pkgs.sort_unstable();
         pkgs.dedup();
         binaries::build(&pkgs).unwrap_or_else(|e| fail(&e));
     }
     let paths: Vec<PathBuf> = stack.processes.iter().map(|p| binaries::locate(&p.bin).unwrap_or_else(|e| fail(&e))).collect();
-    let alternatives: Vec<(launch::ProcessSpec, PathBuf)> = alternatives.into_iter().map(|p| {
-        let path = binaries::locate(&p.bin).unwrap_or_else(|e| fail(&e));
-        (p, path)
-    }).collect();
+    let alternatives: Vec<(launch::ProcessSpec, PathBuf)> = alternatives
+        .into_iter()
+        .map(|p| {
+            let path = binaries::locate(&p.bin).unwrap_or_else(|e| fail(&e));
+            (p, path)
+        })
+        .collect();
     let post_paths: Vec<PathBuf> = stack.post.iter().map(|p| binaries::locate(&p.bin).unwrap_or_else(|e| fail(&e))).collect();
 
     install_shutdown_handler();
@@ -318,7 +345,14 @@ fn main() {
     let bus = Bus::new(&prefix, "launch").unwrap_or_else(|e| fail(&e.to_string()));
     let mut events = bus.subscriber::<ScenarioEvent>(16).unwrap_or_else(|e| fail(&e.to_string()));
 
-    eprintln!("[launch] stack `{}` on prefix `{prefix}`: {} processes", stack.name, stack.processes.len());
+    eprintln!(
+        "[launch] stack `{}` on prefix `{prefix}`: {} processes, {} clock{}{}",
+        stack.name,
+        stack.processes.len(),
+        resolved.clock.as_arg(),
+        if resolved.planner { "" } else { ", no planner" },
+        resolved.scenario.as_ref().map(|s| format!(", scenario {}", s.display())).unwrap_or_default()
+    );
     let start = Instant::now();
     let mut sup = Supervisor::new(&stack, paths, &prefix, &out).with_alternatives(alternatives);
     let control = args.control.as_ref().map(|p| {
@@ -402,12 +436,12 @@ fn main() {
         println!("  {key:<28} {value}");
     }
     if args.json {
-        let procs: Vec<_> = reports
-            .iter()
-            .map(|r| serde_json::json!({"name": r.name, "restarts": r.restarts, "exit_code": r.exit_code, "failed": r.failed}))
-            .collect();
+        let procs: Vec<_> =
+            reports.iter().map(|r| serde_json::json!({"name": r.name, "restarts": r.restarts, "exit_code": r.exit_code, "failed": r.failed})).collect();
         let summary = serde_json::json!({
             "stack": stack.name, "prefix": prefix, "outcome": outcome.as_str(), "ok": ok, "out_dir": out,
+            "clock": resolved.clock.as_arg(), "planner": resolved.planner, "push_mps": args.push, "push_at_s": args.push_at,
+            "scenario": resolved.scenario.as_ref().map(|s| s.display().to_string()),
             "duration_s": start.elapsed().as_secs_f64(), "scenario_value": scenario_value,
             "processes": procs, "summaries": sink.summaries,
         });

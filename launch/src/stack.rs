@@ -77,6 +77,13 @@ pub struct ProcessSpec {
     /// `LowState` publisher, which allows one).
     #[serde(default)]
     pub swap_overlap_ms: f64,
+    /// What the process is for, where a variation needs to know (`"planner"`: dropped by
+    /// `--no-planner`, and its presence enables `[[process.when]] planner = true`).
+    #[serde(default)]
+    pub role: Option<String>,
+    /// Arguments added only under a clock and/or with a planner (see [`crate::variant`]).
+    #[serde(default)]
+    pub when: Vec<crate::variant::ConditionalArgs>,
 }
 
 fn default_max_restarts() -> u32 {
@@ -139,11 +146,18 @@ pub struct ScenarioSpec {
     /// End with outcome "timeout" after this many seconds (0: never).
     #[serde(default)]
     pub timeout_s: f64,
+    /// The simulator's scenario file, relative to the checkout: `{scenario}` in arguments
+    /// (`--push` rewrites a copy of it).
+    #[serde(default)]
+    pub file: Option<String>,
+    /// The clock: `{clock}` in arguments, and the `[[process.when]] clock` conditions.
+    #[serde(default)]
+    pub clock: crate::variant::StackClock,
 }
 
 impl Default for ScenarioSpec {
     fn default() -> Self {
-        Self { end_on_event: true, timeout_s: 0.0 }
+        Self { end_on_event: true, timeout_s: 0.0, file: None, clock: Default::default() }
     }
 }
 
@@ -205,7 +219,8 @@ pub fn lookup<'a>(summaries: &'a std::collections::BTreeMap<String, serde_json::
 }
 
 /// The stack `cargo run -p launch` runs without arguments: the simulated A1 standing and
-/// rejecting a lateral push (sim_bridge lock-step, estimator, tracker, recorder).
+/// catching a 1.0 m/s lateral push with HiLQR MPC (sim_bridge lock-step with the planner gate,
+/// estimator, planner, tracker, recorder).
 pub const DEFAULT_STACK: &str = include_str!("../stacks/stand_push.toml");
 
 /// The IPC demo stack (talker and listener), `launch/stacks/demo.toml`.
@@ -265,7 +280,9 @@ mod tests {
         let s = StackSpec::parse(DEFAULT_STACK).unwrap();
         assert_eq!(s.name, "stand_push");
         let names: Vec<&str> = s.processes.iter().map(|p| p.name.as_str()).collect();
-        assert_eq!(names, ["recorder", "estimator", "tracker", "sim_bridge"]);
+        assert_eq!(names, ["recorder", "estimator", "planner", "tracker", "sim_bridge"]);
+        assert_eq!(s.scenario.file.as_deref(), Some("sim_bridge/scenarios/push_lateral_1p0.toml"));
+        assert_eq!(s.processes[2].role.as_deref(), Some("planner"));
         assert!(s.post.iter().any(|p| p.bin == "record"));
         assert_eq!(s.summary["fell"], "sim_bridge.fell");
     }

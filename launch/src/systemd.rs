@@ -80,7 +80,8 @@ pub fn service_unit(stack: &StackSpec, p: &ProcessSpec, source: &str) -> String 
     let _ = writeln!(u, "PartOf={target}");
     // Ordering only (never Requires=/BindsTo=): the processes before this one in the stack file.
     let position = stack.processes.iter().position(|q| q.name == p.alternative_to.as_deref().unwrap_or(&p.name)).unwrap_or(0);
-    let mut after: Vec<String> = stack.processes[..position].iter().filter(|q| q.alternative_to.is_none()).map(|q| format!("{}%i.service", unit_base(stack, q))).collect();
+    let mut after: Vec<String> =
+        stack.processes[..position].iter().filter(|q| q.alternative_to.is_none()).map(|q| format!("{}%i.service", unit_base(stack, q))).collect();
     if p.network {
         after.push("network-online.target".into());
     }
@@ -88,8 +89,12 @@ pub fn service_unit(stack: &StackSpec, p: &ProcessSpec, source: &str) -> String 
     let conflicts: Vec<String> = stack
         .processes
         .iter()
-        .filter(|q| q.name != p.name && (q.alternative_to.as_deref() == Some(p.name.as_str()) || p.alternative_to.as_deref() == Some(q.name.as_str())
-            || (p.alternative_to.is_some() && q.alternative_to == p.alternative_to)))
+        .filter(|q| {
+            q.name != p.name
+                && (q.alternative_to.as_deref() == Some(p.name.as_str())
+                    || p.alternative_to.as_deref() == Some(q.name.as_str())
+                    || (p.alternative_to.is_some() && q.alternative_to == p.alternative_to))
+        })
         .map(|q| format!("{}%i.service", unit_base(stack, q)))
         .collect();
     if let Some(primary) = &p.alternative_to {
@@ -226,8 +231,17 @@ pub fn target_unit(stack: &StackSpec, source: &str) -> String {
 
 /// Every file of the stack's installation.
 pub fn generate(stack: &StackSpec, source: &str) -> Vec<UnitFile> {
+    // Units run the stack's own clock and scenario file, installed under the share directory.
+    let mut resolved = stack.clone();
+    let share = std::path::PathBuf::from(&stack.systemd.share_dir);
+    if let Err(e) = resolved.resolve(&crate::RunOptions::default(), &share, &share) {
+        eprintln!("launch systemd: {e}; placeholders left as written");
+        resolved = stack.clone();
+    }
+    let stack = &resolved;
     let s = &stack.systemd;
-    let mut files: Vec<UnitFile> = stack.processes.iter().map(|p| UnitFile { name: format!("{}.service", unit_base(stack, p)), text: service_unit(stack, p, source) }).collect();
+    let mut files: Vec<UnitFile> =
+        stack.processes.iter().map(|p| UnitFile { name: format!("{}.service", unit_base(stack, p)), text: service_unit(stack, p, source) }).collect();
     files.push(UnitFile { name: target_name(stack), text: target_unit(stack, source) });
     files.push(UnitFile {
         name: format!("sysusers.d/{}.conf", s.user),
@@ -239,7 +253,10 @@ pub fn generate(stack: &StackSpec, source: &str) -> Vec<UnitFile> {
     });
     files.push(UnitFile {
         name: "config/iceoryx2.toml".into(),
-        text: format!("# Read by every hilqr process from its working directory ({}): the iceoryx2 root under {}.\n[global]\nroot-path = \"{}/iox2/\"\n", s.config_dir, s.run_dir, s.run_dir),
+        text: format!(
+            "# Read by every hilqr process from its working directory ({}): the iceoryx2 root under {}.\n[global]\nroot-path = \"{}/iox2/\"\n",
+            s.config_dir, s.run_dir, s.run_dir
+        ),
     });
     files
 }
@@ -387,7 +404,7 @@ mod tests {
         let s = StackSpec::parse(crate::DEFAULT_STACK).unwrap();
         let files = generate(&s, "x");
         let sim = file(&files, "hilqr-sim-sim-bridge@.service");
-        assert_eq!(values(sim, "Service", "ExecStart"), ["/usr/local/bin/sim_bridge --clock lock-step --scenario /usr/local/share/hilqr/sim_bridge/scenarios/push_lateral_0p5.toml --prefix %i"]);
+        assert_eq!(values(sim, "Service", "ExecStart"), ["/usr/local/bin/sim_bridge --clock lock-step --scenario /usr/local/share/hilqr/sim_bridge/scenarios/push_lateral_1p0.toml --wait-for-trajectory --gate-ms 10 --prefix %i"]);
         let rec = file(&files, "hilqr-sim-recorder@.service");
         assert_eq!(values(rec, "Service", "ExecStart"), ["/usr/local/bin/record capture --out /var/lib/hilqr/%i/run.mcap --prefix %i"]);
         assert_eq!(quote("a b\"c"), "\"a b\\\"c\"");

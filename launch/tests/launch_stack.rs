@@ -21,7 +21,8 @@ fn out_dir(tag: &str) -> std::path::PathBuf {
 
 fn run(args: &[&str]) -> (Option<i32>, String) {
     let dir = out_dir(&args.join("_").replace(['/', ' '], ""));
-    ChildGuard::start(Command::new(LAUNCH).args(args).arg("--out-dir").arg(&dir).stdout(Stdio::piped()).stderr(Stdio::inherit())).finish(Duration::from_secs(300))
+    ChildGuard::start(Command::new(LAUNCH).args(args).arg("--out-dir").arg(&dir).stdout(Stdio::piped()).stderr(Stdio::inherit()))
+        .finish(Duration::from_secs(300))
 }
 
 #[test]
@@ -38,10 +39,22 @@ fn the_default_stack_stands_takes_the_push_and_reports_the_referees_summary() {
     // The referee's verdict on the true state, as the README's table shows it.
     assert_eq!(s["fell"], false, "{s}");
     assert_eq!(s["scenario_success"], true, "{s}");
+    // The main job: HiLQR MPC plans the recovery from a 1.0 m/s push that the stand LQR alone
+    // does not survive (`--no-planner` falls). Lock-step is deterministic: 0.105 m deviation,
+    // 0.057 m final offset, 0.047 m foot slip in both dev and release (2026-12-21); bounds with
+    // about 40 % margin, and a lower bound that says the push was felt.
     let dev = s["max_lateral_dev_m"].as_f64().expect("max_lateral_dev_m");
-    assert!((0.03..=0.1).contains(&dev), "lateral deviation {dev} m: the push must be felt and rejected\n{s}");
-    assert!(s["final_offset_m"].as_f64().expect("final_offset_m") < 0.01, "{s}");
-    assert!(s["max_foot_slip_m"].as_f64().expect("max_foot_slip_m") < 0.02, "{s}");
+    assert!((0.05..=0.15).contains(&dev), "lateral deviation {dev} m: the push must be felt and rejected\n{s}");
+    assert_eq!(s["summaries"]["recorder"]["messages_by_topic"]["scenario_event"], 3, "start, push, end\n{s}");
+    assert!(s["final_offset_m"].as_f64().expect("final_offset_m") < 0.08, "{s}");
+    assert!(s["max_foot_slip_m"].as_f64().expect("max_foot_slip_m") < 0.07, "{s}");
+    // The planner planned every knot, and the gate never gave up on it.
+    assert_eq!(s["planner"], true, "{s}");
+    assert!(s["planner_solves"].as_u64().expect("planner_solves") >= 590, "{s}");
+    assert_eq!(s["gates_given_up"], 0, "{s}");
+    assert!(s["gates_passed"].as_u64().unwrap() >= 590, "{s}");
+    assert!(s["plan_ticks"].as_u64().unwrap() > 5000, "the tracker followed the plans\n{s}");
+    assert_eq!(s["summaries"]["tracker"]["damping_ticks"], 0, "{s}");
     assert!(s["end_to_end_latency_p99_us"].as_f64().is_some_and(|l| l > 0.0), "{s}");
     assert!(s["summaries"]["tracker"]["ticks"].as_u64().unwrap() > 5000, "{s}");
     // The recording is the evidence the plots show: lossless.

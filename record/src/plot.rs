@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
 
-use msgs::{EstimatedState, GroundTruth, LoopStats, LowCmd, LowState};
+use msgs::{EstimatedState, GroundTruth, LoopStats, LowCmd, LowState, Trajectory};
 
 use crate::kind::TopicKind;
 use crate::reader::Recording;
@@ -55,7 +55,9 @@ fn line_plot(path: &Path, title: &str, panels: &[Panel]) -> PlotResult<()> {
     root.fill(&WHITE)?;
     let root = root.titled(title, ("sans-serif", 20))?;
     for (area, p) in root.split_evenly((panels.len(), 1)).iter().zip(panels) {
-        let Some((x0, x1, y0, y1)) = bounds(p) else { continue };
+        let Some((x0, x1, y0, y1)) = bounds(p) else {
+            continue;
+        };
         let mut chart = ChartBuilder::on(area)
             .caption(&p.title, ("sans-serif", 15))
             .margin(8)
@@ -136,7 +138,11 @@ fn gait_diagram(path: &Path, est: &[Box<EstimatedState>], gt: &[EstimatedState])
         .y_label_formatter(&|y| {
             // Label only the tick nearest each row's centre (row i spans n−i−1 .. n−i).
             let idx = n - y - 0.5;
-            if (idx - idx.round()).abs() < 0.13 { labels.get(idx.round() as usize).cloned().unwrap_or_default() } else { String::new() }
+            if (idx - idx.round()).abs() < 0.13 {
+                labels.get(idx.round() as usize).cloned().unwrap_or_default()
+            } else {
+                String::new()
+            }
         })
         .x_desc("robot time [s]")
         .draw()?;
@@ -190,7 +196,8 @@ fn jitter_histogram(path: &Path, stats: &[Box<LoopStats>]) -> PlotResult<()> {
             .y_label_area_size(50)
             .build_cartesian_2d(0.0..max, 0.0..top * 1.1)?;
         chart.configure_mesh().x_desc("jitter p99 [µs]").y_desc("windows").draw()?;
-        chart.draw_series(counts.iter().enumerate().map(|(i, &c)| Rectangle::new([(i as f64 * w, 0.0), ((i + 1) as f64 * w, c as f64)], PALETTE[0].filled())))?;
+        chart
+            .draw_series(counts.iter().enumerate().map(|(i, &c)| Rectangle::new([(i as f64 * w, 0.0), ((i + 1) as f64 * w, c as f64)], PALETTE[0].filled())))?;
     }
     root.present()?;
     Ok(())
@@ -225,9 +232,15 @@ pub fn plot_recording(rec: &Recording, dir: &Path) -> PlotResult<Vec<PathBuf>> {
                 for j in robot::JointKind::ALL {
                     let i = robot::motor_index(*leg, j);
                     if !low_states.is_empty() {
-                        curves.push(Curve { label: format!("{} tau_est", j.name()), points: low_states.iter().map(|s| (s.robot_time_ns as f64 * 1e-9, s.motors[i].tau_est)).collect() });
+                        curves.push(Curve {
+                            label: format!("{} tau_est", j.name()),
+                            points: low_states.iter().map(|s| (s.robot_time_ns as f64 * 1e-9, s.motors[i].tau_est)).collect(),
+                        });
                     } else {
-                        curves.push(Curve { label: format!("{} tau cmd", j.name()), points: cmds.iter().map(|c| (c.robot_time_ns as f64 * 1e-9, c.motors[i].tau)).collect() });
+                        curves.push(Curve {
+                            label: format!("{} tau cmd", j.name()),
+                            points: cmds.iter().map(|c| (c.robot_time_ns as f64 * 1e-9, c.motors[i].tau)).collect(),
+                        });
                     }
                 }
                 Panel { title: format!("{} leg", leg.prefix()), y_label: "torque [N·m]".into(), curves }
@@ -235,6 +248,30 @@ pub fn plot_recording(rec: &Recording, dir: &Path) -> PlotResult<Vec<PathBuf>> {
             .collect();
         let p = dir.join("joint_torques.svg");
         line_plot(&p, "joint torques [N·m]", &panels)?;
+        written.push(p);
+    }
+    let plans = rec.decode::<Trajectory>(TopicKind::Trajectory);
+    if !plans.is_empty() {
+        // Per plan, at its start time: the wall time its solve had taken when it was published,
+        // and the iteration it came from (final plans and intermediate iterates apart).
+        let curve = |label: &str, final_plan: u8, y: &dyn Fn(&Trajectory) -> f64| Curve {
+            label: label.into(),
+            points: plans.iter().filter(|p| p.final_plan == final_plan).map(|p| (p.t0_robot_ns as f64 * 1e-9, y(p))).collect(),
+        };
+        let ms = |p: &Trajectory| p.solve_duration_ns as f64 * 1e-6;
+        let it = |p: &Trajectory| p.planner_iteration as f64;
+        let mut times = vec![curve("final plan", 1, &ms)];
+        let mut iters = vec![curve("final plan", 1, &it)];
+        if plans.iter().any(|p| p.final_plan == 0) {
+            times.push(curve("intermediate iterate", 0, &ms));
+            iters.push(curve("intermediate iterate", 0, &it));
+        }
+        let panels = [
+            Panel { title: "solve time at publication".into(), y_label: "wall time [ms]".into(), curves: times },
+            Panel { title: "iterations".into(), y_label: "iteration".into(), curves: iters },
+        ];
+        let p = dir.join("planner_solve_times.svg");
+        line_plot(&p, "planner: solve time and iterations per plan (x: plan start, robot time [s])", &panels)?;
         written.push(p);
     }
     let stats = rec.decode::<LoopStats>(TopicKind::LoopStats);

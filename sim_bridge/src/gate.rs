@@ -36,6 +36,10 @@ pub struct Gate {
     startup_timeout: Duration,
     suspended: bool,
     seen_final: bool,
+    /// Start time of the newest final plan a valid LowCmd named; at suspension, the plan that
+    /// failed to answer: only a later one resumes the gate.
+    newest_final_t0_ns: Option<u64>,
+    suspended_at_t0_ns: Option<u64>,
     waiting_since: Option<(u64, Instant)>,
     passed: u64,
     gave_up: u64,
@@ -52,6 +56,8 @@ impl Gate {
             startup_timeout: Duration::from_secs_f64(startup_timeout_ms * 1e-3),
             suspended: false,
             seen_final: false,
+            newest_final_t0_ns: None,
+            suspended_at_t0_ns: None,
             waiting_since: None,
             passed: 0,
             gave_up: 0,
@@ -64,10 +70,13 @@ impl Gate {
         self.enabled && !self.suspended && t_ns % self.period_ns == 0
     }
 
-    /// A valid LowCmd was offered: a final plan resumes a suspended gate.
-    pub fn observe(&mut self, plan_final: bool) {
+    /// A valid LowCmd was offered, following a plan that starts at `plan_t0_ns`: a final plan
+    /// newer than the one followed when the gate gave up resumes it. (The tracker keeps following
+    /// the last final plan of a dead planner until it expires; that plan must not resume the gate.)
+    pub fn observe(&mut self, plan_final: bool, plan_t0_ns: u64) {
         if plan_final {
-            if self.suspended {
+            self.newest_final_t0_ns = Some(self.newest_final_t0_ns.map_or(plan_t0_ns, |t| t.max(plan_t0_ns)));
+            if self.suspended && self.suspended_at_t0_ns.is_none_or(|t| plan_t0_ns > t) {
                 self.suspended = false;
                 tracing::info!("a final plan answered again: the lock-step gate resumes");
             }
@@ -97,6 +106,7 @@ impl Gate {
         let limit = if self.seen_final { self.timeout } else { self.startup_timeout };
         if now.saturating_duration_since(since) > limit {
             self.suspended = true;
+            self.suspended_at_t0_ns = self.newest_final_t0_ns;
             self.gave_up += 1;
             self.waited += now.saturating_duration_since(since);
             self.waiting_since = None;
@@ -147,13 +157,32 @@ mod tests {
         assert_eq!(g.decide(0, Some(0), 0, false, t0 + Duration::from_millis(500)), GateDecision::Wait);
         assert_eq!(g.decide(0, Some(0), 0, false, t0 + Duration::from_millis(1001)), GateDecision::GaveUp);
         assert!(!g.due(10_000_000), "suspended");
-        g.observe(true);
+        g.observe(true, 0);
         assert!(g.due(10_000_000), "resumed by a final plan");
         // Once a final plan has been seen, the shorter timeout applies.
         let t1 = t0 + Duration::from_secs(2);
         assert_eq!(g.decide(10_000_000, Some(10_000_000), 0, false, t1), GateDecision::Wait);
         assert_eq!(g.decide(10_000_000, Some(10_000_000), 0, false, t1 + Duration::from_millis(101)), GateDecision::GaveUp);
         assert_eq!(g.counts().1, 2);
+    }
+
+    #[test]
+    fn the_last_plan_of_a_dead_planner_does_not_resume_the_gate() {
+        let mut g = Gate::new(true, 10.0, 100.0, 1000.0);
+        let t0 = Instant::now();
+        let k = 1_000_000_000;
+        g.observe(true, k);
+        assert_eq!(g.decide(k, Some(k), k, true, t0), GateDecision::Passed);
+        // The planner dies: the tracker keeps answering from the plan that started at k.
+        let k2 = k + 10_000_000;
+        g.observe(true, k);
+        assert_eq!(g.decide(k2, Some(k2), k, true, t0), GateDecision::Wait);
+        assert_eq!(g.decide(k2, Some(k2), k, true, t0 + Duration::from_millis(101)), GateDecision::GaveUp);
+        g.observe(true, k);
+        assert!(!g.due(k2 + 10_000_000), "the old plan resumed the gate");
+        // A restarted planner's first final plan resumes it.
+        g.observe(true, k2 + 500_000_000);
+        assert!(g.due(k2 + 510_000_000));
     }
 
     #[test]

@@ -114,6 +114,12 @@ pub fn run(bus: &Bus, config: &BridgeConfig, bridge: &mut Bridge) -> Result<RunS
                             let _ = ports.low_cmd.wait(Duration::from_millis(1))?;
                             continue;
                         }
+                        GateDecision::GaveUp if bridge.last_answered_ns().is_some_and(|t| t >= answered_at) => {
+                            // The state was answered (from an older plan); its command is old in
+                            // wall time only because the gate held it, which is no failure.
+                            paced = false;
+                            break (1, false);
+                        }
                         GateDecision::Open | GateDecision::GaveUp => {}
                     }
                     if bridge.commands_stale(now, liveness) {
@@ -224,7 +230,7 @@ fn drain(ports: &mut Ports, bridge: &mut Bridge, lp: &mut LoopState) -> Result<(
         lp.judge.answered(sample.payload().robot_time_ns, Instant::now());
         let offered = bridge.offer(sample.payload(), Instant::now());
         if offered.is_ok() {
-            lp.gate.observe(sample.payload().plan_final == 1);
+            lp.gate.observe(sample.payload().plan_final == 1, sample.payload().plan_t0_robot_ns);
         }
         if let Err(e) = offered {
             if let Some(n) = lp.log_limit.check() {

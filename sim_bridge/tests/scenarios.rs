@@ -38,7 +38,7 @@ fn shipped_scenarios_play_to_the_end_with_their_events_on_time() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
     let mut names: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name().into_string().unwrap()).collect();
     names.sort();
-    assert_eq!(names, ["motor_block_150ms.toml", "push_lateral_0p5.toml", "push_lateral_1p0.toml", "push_lateral_1p5.toml", "stand.toml"]);
+    assert_eq!(names, ["motor_block_150ms.toml", "push_lateral_0p5.toml", "push_lateral_1p0.toml", "push_lateral_1p5.toml", "stand.toml", "walk_10s.toml"]);
 
     let (events, success) = play("stand.toml");
     assert_eq!(events.first(), Some(&(1_000_000, FiredEvent::Start)));
@@ -50,6 +50,10 @@ fn shipped_scenarios_play_to_the_end_with_their_events_on_time() {
         assert!(events.contains(&(2_001_000_000, FiredEvent::Push { delta_v: [0.0, speed, 0.0] })), "{file}: {events:?}");
         assert!(matches!(events.last(), Some(&(6_000_000_000, FiredEvent::End { .. }))), "{file}");
     }
+    // The walk's gait is the planner's: the scenario only runs the plant 10 s, unperturbed.
+    let (events, _) = play("walk_10s.toml");
+    assert!(!events.iter().any(|(_, e)| matches!(e, FiredEvent::Push { .. } | FiredEvent::MotorBlock { .. })), "{events:?}");
+    assert!(matches!(events.last(), Some(&(10_000_000_000, FiredEvent::End { .. }))));
     let (events, _) = play("motor_block_150ms.toml");
     assert!(events.contains(&(2_001_000_000, FiredEvent::MotorBlock { duration_s: 0.15 })), "{events:?}");
 }
