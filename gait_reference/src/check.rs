@@ -13,13 +13,17 @@
 //!   touchdown and one liftoff in every stride.
 //! - **Σ GRF_z over strides**: the mean of Σ_feet GRF_z over the knots of the same whole strides
 //!   divided by m·g (m = the model's total mass). Pass: |ratio − 1| ≤ [`GRF_RATIO_TOL`].
+//! - **TV-LQR rollout** (`tvlqr_rollout_6s`): gains from [`crate::tvlqr`] (finite-horizon Riccati
+//!   on the simulator's one-knot map linearised by finite differences), the law
+//!   u = û_k + K_k (x ⊖ x̂_k) at each knot, held as torque; from x̂_0 for 6 s. Pass: as below.
+//!   Figures beside it (not in the overall pass): the same with a 0.5 m/s lateral push at 3 s,
+//!   the open-loop replay of û (gains zero), and the PD rollout below.
 //! - **PD + feed-forward rollout** (`pd_feedforward_rollout_6s`): from x̂_0 the simulator is driven
 //!   for 6 s, every tick, by the boards' PD on the reference joints (linearly interpolated
 //!   between knots, stance gains `robot::STANCE_KP/KD` on every joint) plus û_k as feed-forward.
 //!   Pass: 6 s covered, never fallen by `robot::fall::fell` (trunk height < 0.15 m, |roll| or
 //!   |pitch| > 0.8 rad, or a trunk-box corner below the ground — the stack's one fall rule), and
 //!   the base never farther than [`ROLLOUT_MAX_BASE_ERROR_M`] from the reference's.
-//!   This is **not** the time-varying LQR rollout the issue asks for (missing).
 
 use crate::format::{ContactKind, GaitReference};
 use dynamics::chart::SdkChart;
@@ -143,11 +147,26 @@ pub struct CheckReport {
     pub events_per_stride: EventsPerStride,
     /// Σ GRF_z ≈ m g.
     pub grf_over_strides: GrfBalance,
-    /// Joint PD on the reference plus its torques, 6 s.
+    /// The time-varying LQR rollout from x̂_0, 6 s (the issue's rollout check).
+    pub tvlqr_rollout_6s: Rollout,
+    /// LQR weights of the gains.
+    pub tvlqr_weights: crate::tvlqr::Weights,
+    /// Figure only (not in `pass`): the same law with a lateral push of
+    /// [`PUSH_MPS`] at [`PUSH_AT_S`] (steady trot).
+    pub tvlqr_push_rollout_6s: Rollout,
+    /// Figure only (not in `pass`): the open-loop replay of û from x̂_0 (all gains zero), to show
+    /// what the feedback does.
+    pub open_loop_replay: Rollout,
+    /// Figure only (not in `pass`): joint PD (stance gains) on the reference joints plus û.
     pub pd_feedforward_rollout_6s: Rollout,
-    /// What is not checked.
-    pub missing: &'static str,
+    /// What the checks are not.
+    pub notes: &'static str,
 }
+
+/// Lateral push of the push figure, m/s (world y).
+pub const PUSH_MPS: f64 = 0.5;
+/// Time of the push figure's push, s.
+pub const PUSH_AT_S: f64 = 3.0;
 
 /// Why a check could not run.
 #[derive(Debug, thiserror::Error)]
@@ -304,8 +323,12 @@ pub fn grf_over_strides(r: &GaitReference) -> GrfBalance {
     }
 }
 
-/// Joint PD on the reference plus its torques as feed-forward, from x̂_0, for 6 s (or the file).
-pub fn pd_feedforward_rollout(r: &GaitReference) -> Result<Rollout, CheckError> {
+/// Rolls the simulator out from x̂_0 for 6 s (or the file) under `policy(tick, knot, tick in
+/// knot, state) -> command`, judging falls and the base's distance to the reference.
+fn rollout<F>(r: &GaitReference, law: &'static str, push: Option<(usize, [f64; 3])>, mut policy: F) -> Result<Rollout, CheckError>
+where
+    F: FnMut(usize, usize, &SimState, &SdkChart) -> Result<MotorCommand, CheckError>,
+{
     let mut sim = Simulator::a1(r.meta.sim).map_err(err)?;
     let chart = SdkChart::new(sim.motor_map());
     let ground = r.meta.sim.contact.ground_height;
@@ -314,30 +337,22 @@ pub fn pd_feedforward_rollout(r: &GaitReference) -> Result<Rollout, CheckError> 
     let per = r.meta.ticks_per_knot as usize;
     let ticks = ((ROLLOUT_S / r.meta.sim_dt).round() as usize).min(r.knots.len() * per);
     let (mut fell_at, mut max_err, mut final_err) = (None, 0.0f64, 0.0);
-    let state_at = |k: usize| -> (&[f64], &[f64]) {
-        match r.knots.get(k) {
-            Some(kn) => (&kn.q, &kn.v),
-            None => (&r.terminal.q, &r.terminal.v),
-        }
-    };
     let p0 = Vector3::new(k0.q[0], k0.q[1], k0.q[2]);
     for n in 0..ticks {
         let (k, j) = (n / per, n % per);
-        let w = j as f64 / per as f64;
-        let (qa, va) = state_at(k);
-        let (qb, vb) = state_at(k + 1);
-        let mut cmd = MotorCommand::ZERO;
-        for i in 0..NUM_MOTORS {
-            cmd.motors[i] = MotorTarget {
-                q: qa[7 + i] + w * (qb[7 + i] - qa[7 + i]),
-                dq: va[6 + i] + w * (vb[6 + i] - va[6 + i]),
-                tau: r.knots[k].u[i],
-                kp: robot::STANCE_KP[i % 3],
-                kd: robot::STANCE_KD[i % 3],
-            };
+        if let Some((tick, dv)) = push.filter(|p| p.0 == n) {
+            // A push: the base's world velocity changes by dv (v holds it in the base frame).
+            let b = s.base_rotation().inverse() * Vector3::from(dv);
+            for a in 0..3 {
+                s.v[a] += b[a];
+            }
+            let _ = tick;
         }
+        let cmd = policy(k, j, &s, &chart)?;
         sim.step(&mut s, &cmd).map_err(err)?;
         // Reference at the end of this tick.
+        let (qa, _) = state_at(r, k);
+        let (qb, _) = state_at(r, k + 1);
         let w1 = (j + 1) as f64 / per as f64;
         let pref = Vector3::from_fn(|a, _| qa[a] + w1 * (qb[a] - qa[a]));
         let p = s.base_position();
@@ -351,11 +366,10 @@ pub fn pd_feedforward_rollout(r: &GaitReference) -> Result<Rollout, CheckError> 
         }
     }
     let done = ticks as f64 * r.meta.sim_dt;
-    let kend = ticks / per;
-    let (qe, _) = state_at(kend);
+    let (qe, _) = state_at(r, ticks / per);
     Ok(Rollout {
         pass: fell_at.is_none() && done >= ROLLOUT_S - 1e-9 && max_err <= ROLLOUT_MAX_BASE_ERROR_M,
-        law: "board PD (robot::STANCE_KP/KD on every joint) on the reference joints, linear between knots, plus u_k feed-forward",
+        law,
         duration_s: fell_at.unwrap_or(done),
         fell: fell_at.is_some(),
         fell_at_s: fell_at,
@@ -366,6 +380,68 @@ pub fn pd_feedforward_rollout(r: &GaitReference) -> Result<Rollout, CheckError> 
     })
 }
 
+fn state_at(r: &GaitReference, k: usize) -> (&[f64], &[f64]) {
+    match r.knots.get(k) {
+        Some(kn) => (&kn.q, &kn.v),
+        None => (&r.terminal.q, &r.terminal.v),
+    }
+}
+
+/// Joint PD on the reference plus its torques as feed-forward, from x̂_0, for 6 s (or the file).
+pub fn pd_feedforward_rollout(r: &GaitReference) -> Result<Rollout, CheckError> {
+    let per = r.meta.ticks_per_knot as usize;
+    let law = "board PD (robot::STANCE_KP/KD on every joint) on the reference joints, linear between knots, plus u_k feed-forward";
+    rollout(r, law, None, |k, j, _s, _chart| {
+        let w = j as f64 / per as f64;
+        let (qa, va) = state_at(r, k);
+        let (qb, vb) = state_at(r, k + 1);
+        let mut cmd = MotorCommand::ZERO;
+        for i in 0..NUM_MOTORS {
+            cmd.motors[i] = MotorTarget {
+                q: qa[7 + i] + w * (qb[7 + i] - qa[7 + i]),
+                dq: va[6 + i] + w * (vb[6 + i] - va[6 + i]),
+                tau: r.knots[k].u[i],
+                kp: robot::STANCE_KP[i % 3],
+                kd: robot::STANCE_KD[i % 3],
+            };
+        }
+        Ok(cmd)
+    })
+}
+
+/// The time-varying LQR rollout: gains from [`crate::tvlqr::gains`] with `w` over the rollout's
+/// knots, then [`rollout_with_gains`].
+pub fn tvlqr_rollout(r: &GaitReference, w: &crate::tvlqr::Weights) -> Result<Rollout, CheckError> {
+    let knots = ((ROLLOUT_S / r.meta.knot_dt).round() as usize).min(r.knots.len());
+    let ks = crate::tvlqr::gains(r, knots, w).map_err(CheckError)?;
+    rollout_with_gains(r, &ks, None)
+}
+
+/// The law u = û_k + K_k (x ⊖ x̂_k) at each knot's first tick, held as pure torque for the knot
+/// (all-zero gains: the open-loop replay of û). `push`: (knot, base velocity change in the world
+/// frame applied to the plant at that knot's first tick, m/s).
+pub fn rollout_with_gains(r: &GaitReference, ks: &[crate::tvlqr::Gain], push: Option<(usize, [f64; 3])>) -> Result<Rollout, CheckError> {
+    let mut held = MotorCommand::ZERO;
+    let law = if ks.iter().all(|k| k.iter().all(|x| *x == 0.0)) {
+        "open-loop replay: u = u_k (all gains zero), held 10 ms as pure torque"
+    } else {
+        "time-varying LQR on the simulator's finite-difference one-knot map (gait_reference::tvlqr): u = u_k + K_k (x - x_k) at each knot, held 10 ms as pure torque"
+    };
+    let per = r.meta.ticks_per_knot as usize;
+    rollout(r, law, push.map(|(k, dv)| (k * per, dv)), |k, j, s, chart| {
+        if j == 0 {
+            let kn = &r.knots[k];
+            let (q, v) = (chart.q_from_model(s.q.as_slice()), chart.v_from_model(s.v.as_slice()));
+            let d = chart.state_difference(&arr(&kn.q), &arr(&kn.v), &q, &v).map_err(err)?;
+            let gain = ks.get(k).ok_or_else(|| CheckError(format!("no gain for knot {k}")))?;
+            let du = gain * nalgebra::SVector::<f64, 36>::from_column_slice(&d);
+            let u: [f64; NUM_MOTORS] = std::array::from_fn(|i| kn.u[i] + du[i]);
+            held = MotorCommand::torques(&u);
+        }
+        Ok(held)
+    })
+}
+
 /// All checks of a validated reference.
 pub fn check(r: &GaitReference) -> Result<CheckReport, CheckError> {
     r.validate().map_err(err)?;
@@ -373,15 +449,26 @@ pub fn check(r: &GaitReference) -> Result<CheckReport, CheckError> {
     let events_per_stride = events_per_stride(r);
     let grf_over_strides = grf_over_strides(r);
     let pd_feedforward_rollout_6s = pd_feedforward_rollout(r)?;
+    let w = crate::tvlqr::Weights::default();
+    let knots = ((ROLLOUT_S / r.meta.knot_dt).round() as usize).min(r.knots.len());
+    let ks = crate::tvlqr::gains(r, knots, &w).map_err(CheckError)?;
+    let tvlqr_rollout_6s = rollout_with_gains(r, &ks, None)?;
+    let push_knot = (PUSH_AT_S / r.meta.knot_dt).round() as usize;
+    let tvlqr_push_rollout_6s = rollout_with_gains(r, &ks, Some((push_knot, [0.0, PUSH_MPS, 0.0])))?;
+    let open_loop_replay = rollout_with_gains(r, &vec![crate::tvlqr::Gain::zeros(); knots], None)?;
     Ok(CheckReport {
-        pass: one_knot_residual.pass && events_per_stride.pass && grf_over_strides.pass && pd_feedforward_rollout_6s.pass,
+        pass: one_knot_residual.pass && events_per_stride.pass && grf_over_strides.pass && tvlqr_rollout_6s.pass,
         schema_version: r.meta.schema_version,
         knots: r.knots.len(),
         duration_s: r.meta.duration_s,
         one_knot_residual,
         events_per_stride,
         grf_over_strides,
+        tvlqr_rollout_6s,
+        tvlqr_weights: w,
+        tvlqr_push_rollout_6s,
+        open_loop_replay,
         pd_feedforward_rollout_6s,
-        missing: "time-varying LQR rollout (the issue's TV-LQR check): not built; the rollout check is joint PD + feed-forward",
+        notes: "the TV-LQR gains linearise the simulator's one-knot map by finite differences (contacts inside the map), not the planner's A1 hybrid model with saltation matrices; the law is evaluated once per knot and held as pure torque",
     })
 }

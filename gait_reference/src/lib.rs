@@ -7,12 +7,14 @@
 //! - [`format`]: the versioned file ([`GaitReference`], JSON) and its structural validation;
 //! - [`generate`]: the deterministic generator (same bytes on every run);
 //! - [`check`]: the four checks (one-knot residual, two events per foot per stride, Σ GRF_z ≈ m·g
-//!   over strides, a 6 s tracking rollout from the first state without falling).
+//!   over strides, a 6 s time-varying LQR rollout from the first state without falling);
+//! - [`tvlqr`]: the TV-LQR gains on the simulator's one-knot map.
 #![warn(missing_docs)]
 
 pub mod check;
 pub mod format;
 pub mod generate;
+pub mod tvlqr;
 
 pub use check::{check, CheckReport};
 pub use format::{ContactKind, Event, FormatError, GaitReference, Knot, Meta, Terminal, SCHEMA_VERSION};

@@ -89,9 +89,15 @@ fn run(cmd: Cmd) -> Result<bool, Box<dyn std::error::Error>> {
             println!("  {} events per foot per stride: {}/{} foot-strides with one touchdown and one liftoff, from {:.2} s ({} strides; {}..{} events)", mark(e.pass), e.foot_strides_ok, e.strides * 4, e.steady_from_s, e.strides, e.min_events, e.max_events);
             let g = &c.grf_over_strides;
             println!("  {} sum GRF_z / m g over {} strides: {:.4} (strides {:.4}..{:.4}, m = {:.3} kg)", mark(g.pass), g.strides, g.ratio, g.min_stride_ratio, g.max_stride_ratio, g.mass_kg);
-            let o = &c.pd_feedforward_rollout_6s;
-            println!("  {} PD + feed-forward rollout: {:.2} s, fell {}, max base error {:.3} m, x {:.3} m (reference {:.3} m)", mark(o.pass), o.duration_s, o.fell, o.max_base_position_error_m, o.distance_x_m, o.reference_distance_x_m);
-            println!("  missing: {}", c.missing);
+            let line = |name: &str, o: &gait_reference::check::Rollout| {
+                println!("  {} {name}: {:.3} s, fell {}, max base error {:.4} m, x {:.3} m (reference {:.3} m)", mark(o.pass), o.duration_s, o.fell, o.max_base_position_error_m, o.distance_x_m, o.reference_distance_x_m)
+            };
+            line("TV-LQR rollout from x0", &c.tvlqr_rollout_6s);
+            println!("  figures (not in the overall result):");
+            line("TV-LQR with a 0.5 m/s lateral push at 3 s", &c.tvlqr_push_rollout_6s);
+            line("open-loop replay of u (no feedback)", &c.open_loop_replay);
+            line("joint PD + u feed-forward", &c.pd_feedforward_rollout_6s);
+            println!("  note: {}", c.notes);
             println!("{}", if c.pass { "PASS" } else { "FAIL" });
             if json {
                 let mut v = serde_json::to_value(&c)?;

@@ -2,7 +2,8 @@
 //! the generator makes and passes its check, and corrupted copies fail the check that names
 //! their defect.
 
-use gait_reference::check::{events_per_stride, grf_over_strides, one_knot_residual, pd_feedforward_rollout};
+use gait_reference::check::{events_per_stride, grf_over_strides, one_knot_residual, pd_feedforward_rollout, rollout_with_gains};
+use gait_reference::tvlqr;
 use gait_reference::{check, generate, ContactKind, Event, GaitReference, DEFAULT_FILE};
 use std::path::PathBuf;
 use std::sync::OnceLock;
@@ -60,7 +61,7 @@ fn committed_file_passes_its_check() {
     let r = committed();
     let c = check(&r).unwrap();
     assert!(c.pass, "{}", serde_json::to_string(&c).unwrap());
-    assert!(c.pd_feedforward_rollout_6s.duration_s >= 6.0);
+    assert!(c.tvlqr_rollout_6s.pass && c.tvlqr_rollout_6s.duration_s >= 6.0);
     assert_eq!(c.events_per_stride.max_events, 2);
 }
 
@@ -120,8 +121,33 @@ fn biased_torques_fail_the_residual_check() {
     assert!(!x.pass, "{x:?}");
 }
 
+/// The TV-LQR check is the gains' doing: without them (the open-loop replay of û) the robot
+/// does not walk the reference, with them it does.
 #[test]
-fn reversed_torques_fail_the_rollout_check() {
+fn the_rollout_check_needs_the_gains() {
+    let r = committed();
+    let knots = 600;
+    let ks = tvlqr::gains(&r, knots, &tvlqr::Weights::default()).unwrap();
+    let with = rollout_with_gains(&r, &ks, None).unwrap();
+    assert!(with.pass, "{with:?}");
+    let without = rollout_with_gains(&r, &vec![tvlqr::Gain::zeros(); knots], None).unwrap();
+    assert!(!without.pass, "{without:?}");
+}
+
+#[test]
+fn reversed_torques_fail_the_tvlqr_check() {
+    let mut r = committed();
+    for k in r.knots.iter_mut() {
+        for u in k.u.iter_mut() {
+            *u = -*u;
+        }
+    }
+    let c = check(&r).unwrap();
+    assert!(!c.tvlqr_rollout_6s.pass && !c.pass, "{:?}", c.tvlqr_rollout_6s);
+}
+
+#[test]
+fn reversed_torques_fail_the_pd_rollout() {
     let mut r = committed();
     for k in r.knots.iter_mut() {
         for u in k.u.iter_mut() {
