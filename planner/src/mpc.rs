@@ -18,6 +18,7 @@
 //! a walking target would map t to its own knots (issue 17).
 
 use crate::problem::{ProblemError, ProblemSettings, StandProblem};
+use crate::start::{Settled, StartProjector};
 use crate::system::A1;
 use dynamics::chart::State;
 use dynamics::StanceSet;
@@ -34,11 +35,14 @@ pub struct MpcSettings {
     /// Wall-clock budget of one solve (`None`: iteration cap only, what a deterministic
     /// lock-step run needs). Default 0.25 s (IV-D).
     pub budget: Option<Duration>,
+    /// Put the stance feet of each start state on the ground and at rest first
+    /// ([`StartProjector`]). Default true.
+    pub settle_start: bool,
 }
 
 impl Default for MpcSettings {
     fn default() -> Self {
-        Self { problem: ProblemSettings::default(), budget: Some(Duration::from_millis(250)) }
+        Self { problem: ProblemSettings::default(), budget: Some(Duration::from_millis(250)), settle_start: true }
     }
 }
 
@@ -50,6 +54,8 @@ pub struct StandMpc {
     last_t: Option<f64>,
     warm_starts: u64,
     cold_starts: u64,
+    start: StartProjector,
+    settled: Settled,
 }
 
 impl StandMpc {
@@ -57,7 +63,7 @@ impl StandMpc {
     pub fn new(a1: &A1, settings: MpcSettings, pool: Option<Arc<rayon::ThreadPool>>) -> Result<Self, ProblemError> {
         let mut problem = StandProblem::new(a1, &settings.problem, pool)?;
         problem.solver.settings.time_budget = settings.budget;
-        Ok(Self { problem, settings, last_t: None, warm_starts: 0, cold_starts: 0 })
+        Ok(Self { problem, settings, last_t: None, warm_starts: 0, cold_starts: 0, start: StartProjector::new(a1), settled: Settled::default() })
     }
 
     /// The settings.
@@ -67,6 +73,13 @@ impl StandMpc {
 
     /// Solves the horizon that starts at robot time `t` (s) from (x, mode); see the module docs.
     pub fn solve(&mut self, t: f64, x: &State, mode: StanceSet) -> Result<SolveReport<StanceSet>, SolverError> {
+        let settled;
+        let x = if self.settings.settle_start {
+            (settled, self.settled) = self.start.settle(x, mode).map_err(|_| SolverError::NonFinite)?;
+            &settled
+        } else {
+            x
+        };
         let dt = self.settings.problem.dt;
         let n = self.settings.problem.horizon;
         let elapsed = self.last_t.map(|p| ((t - p) / dt).round());
@@ -95,6 +108,11 @@ impl StandMpc {
     /// Forgets the previous solution: the next solve starts from the target.
     pub fn reset(&mut self) {
         self.last_t = None;
+    }
+
+    /// What settling changed in the last solve's start state.
+    pub fn last_settled(&self) -> Settled {
+        self.settled
     }
 
     /// (warm starts, cold starts) so far.

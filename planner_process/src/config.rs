@@ -47,6 +47,10 @@ pub struct PlannerConfig {
     pub publish_intermediate: bool,
     /// Real time: cancel a solve when the estimated contact mask changes. Default true.
     pub cancel_on_contact_change: bool,
+    /// Put the stance feet of each start state on the ground and at rest before solving
+    /// (`planner::StartProjector`: an estimate's errors otherwise start the rollouts with
+    /// spurious contact events in knot 0). Default true.
+    pub settle_start: bool,
     /// Threads of the planner's own rayon pool (line search, linearisation). Default 2.
     pub threads: usize,
     /// Cores the pool's threads are pinned to, round robin (empty: not pinned). The 1 kHz
@@ -73,6 +77,7 @@ impl Default for PlannerConfig {
             solve_grid_ms: 10.0,
             publish_intermediate: true,
             cancel_on_contact_change: true,
+            settle_start: true,
             threads: 2,
             cores: Vec::new(),
             max_estimate_age_ms: 50.0,
@@ -120,7 +125,7 @@ impl PlannerConfig {
                 Some(std::time::Duration::from_secs_f64(self.budget_ms * 1e-3))
             }
         };
-        Ok(planner::MpcSettings { problem, budget })
+        Ok(planner::MpcSettings { problem, budget, settle_start: self.settle_start })
     }
 
     /// Lock-step: whether an estimate at robot time `t_ns` starts a solve.
