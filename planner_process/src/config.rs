@@ -59,8 +59,21 @@ pub struct PlannerConfig {
     /// Estimates older than this (wall clock, from the estimator's stamp to receipt) are not
     /// planned from in real time, ms. Default 50.
     pub max_estimate_age_ms: f64,
-    /// Objective weights.
+    /// Objective weights (default [`PlannerConfig::closed_loop_weights`]). A `[weights]` table
+    /// in a file starts from `planner::A1Weights`' defaults for the keys it omits, so give
+    /// `position-xy` there too.
     pub weights: planner::A1Weights,
+}
+
+impl PlannerConfig {
+    /// The objective weights in the loop: the offline problem's ([`planner::A1Weights`]) with
+    /// the base position x, y weighted 300 instead of 100. Chosen from a sweep of 100 / 300 /
+    /// 1000 on the main job (lock-step, lateral pushes 0.5 / 1.0 / 1.5 m/s, 2026-12-21): at
+    /// 100 the robot falls at 1.5 m/s, at 300 and 1000 it does not; 1000 deviates less but
+    /// had the longer solve-time tail and no better real-time record (README, "The main job").
+    pub fn closed_loop_weights() -> planner::A1Weights {
+        planner::A1Weights { position_xy: 300.0, ..planner::A1Weights::default() }
+    }
 }
 
 impl Default for PlannerConfig {
@@ -81,7 +94,7 @@ impl Default for PlannerConfig {
             threads: 2,
             cores: Vec::new(),
             max_estimate_age_ms: 50.0,
-            weights: p.weights,
+            weights: Self::closed_loop_weights(),
         }
     }
 }
