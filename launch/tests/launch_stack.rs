@@ -62,7 +62,9 @@ fn the_default_stack_stands_takes_the_push_and_reports_the_referees_summary() {
     // The recording is the evidence the plots show: lossless.
     assert_eq!(s["recorder_lost"], 0, "the recorder lost samples\n{s}");
     let dir = std::path::PathBuf::from(s["out_dir"].as_str().unwrap());
-    assert!(dir.join("plots/base_position.svg").is_file(), "plot missing");
+    for plot in ["base_position", "gait", "foot_forces", "planner_solve_times"] {
+        assert!(dir.join(format!("plots/{plot}.svg")).is_file(), "plot {plot} missing");
+    }
     let _ = std::fs::remove_dir_all(dir);
 }
 

@@ -1,6 +1,6 @@
 //! SVG plots of a recorded run: base position, orientation and velocity (estimate against ground
-//! truth where both exist), joint torques, the gait (Hildebrand) diagram of the contact masks, and
-//! loop-jitter histograms.
+//! truth where both exist), joint torques, foot forces, the gait (Hildebrand) diagram of the contact masks, and
+//! the planner's solve time and iterations per plan, and loop-jitter histograms.
 
 use std::path::{Path, PathBuf};
 
@@ -248,6 +248,18 @@ pub fn plot_recording(rec: &Recording, dir: &Path) -> PlotResult<Vec<PathBuf>> {
             .collect();
         let p = dir.join("joint_torques.svg");
         line_plot(&p, "joint torques [N·m]", &panels)?;
+        written.push(p);
+    }
+    if !low_states.is_empty() {
+        // The foot sensors as the robot reports them (what the estimator's contact detection sees).
+        let curves = robot::Leg::ALL
+            .iter()
+            .enumerate()
+            .map(|(i, leg)| Curve { label: leg.prefix().into(), points: low_states.iter().map(|s| (s.robot_time_ns as f64 * 1e-9, s.foot_force[i])).collect() })
+            .collect();
+        let panels = [Panel { title: "foot force sensors".into(), y_label: "force [N]".into(), curves }];
+        let p = dir.join("foot_forces.svg");
+        line_plot(&p, "foot forces (LowState) [N]", &panels)?;
         written.push(p);
     }
     let plans = rec.decode::<Trajectory>(TopicKind::Trajectory);
