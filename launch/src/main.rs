@@ -51,6 +51,14 @@ struct Args {
     /// Run without the stack's planner (the tracker's stand LQR alone, for comparison).
     #[arg(long)]
     no_planner: bool,
+    /// Scenario file to run instead of the stack's `[scenario] file` (`--push`/`--push-at` apply
+    /// on top of it).
+    #[arg(long)]
+    scenario: Option<PathBuf>,
+    /// Wall-clock timeout of the run, s (overrides the stack's `[scenario] timeout_s`; 0: none).
+    /// Lock-step runs take as long as the machine needs, e.g. several at once on 2 cores.
+    #[arg(long)]
+    timeout_s: Option<f64>,
 }
 
 /// `launch systemd`: systemd units for the robot computer from a stack file.
@@ -314,7 +322,13 @@ fn main() {
     let mut stack = StackSpec::parse(&text).unwrap_or_else(|e| fail(&format!("invalid stack file: {e}")));
     let out_dir = args.out_dir.clone().unwrap_or_else(|| PathBuf::from("out").join(&stack.name));
     std::fs::create_dir_all(&out_dir).unwrap_or_else(|e| fail(&format!("cannot create {}: {e}", out_dir.display())));
-    let opts = launch::RunOptions { push: args.push, push_at: args.push_at, clock: args.clock, no_planner: args.no_planner };
+    if let Some(t) = args.timeout_s {
+        if !(t.is_finite() && t >= 0.0) {
+            fail(&format!("--timeout-s {t}: must be ≥ 0"));
+        }
+        stack.scenario.timeout_s = t;
+    }
+    let opts = launch::RunOptions { push: args.push, push_at: args.push_at, clock: args.clock, no_planner: args.no_planner, scenario: args.scenario.clone() };
     let root = binaries::workspace_root().unwrap_or_else(|| PathBuf::from("."));
     let resolved = stack.resolve(&opts, &root, &out_dir).unwrap_or_else(|e| fail(&e));
     // Alternatives (`alternative_to`) are swapped in, never started with their primary.

@@ -9,9 +9,11 @@
 //!   a simulation that pauses while the planner solves);
 //! - `--no-planner` drops every process with `role = "planner"` (and its alternatives): the
 //!   tracker then stands on its own stand LQR;
-//! - `{scenario}` becomes the stack's `[scenario] file` (relative to the checkout), or, with
-//!   `--push` / `--push-at`, a copy of it written to the run's output directory with its pushes
-//!   replaced by one lateral push (world +y, to the robot's left as in the paper's Table II).
+//! - `{scenario}` becomes the stack's `[scenario] file` (relative to the checkout) or the
+//!   `--scenario FILE` that overrides it (relative to the working directory: a file a tool such as
+//!   `experiments` wrote for one run), or, with `--push` / `--push-at`, a copy of that file written
+//!   to the run's output directory with its pushes replaced by one lateral push (world +y, to the
+//!   robot's left as in the paper's Table II).
 
 use crate::stack::{ProcessSpec, StackSpec};
 use serde::{Deserialize, Serialize};
@@ -72,6 +74,9 @@ pub struct RunOptions {
     pub clock: Option<StackClock>,
     /// Drop the planner.
     pub no_planner: bool,
+    /// Scenario file to run instead of the stack's `[scenario] file` (`--push` / `--push-at`
+    /// still apply on top of it).
+    pub scenario: Option<PathBuf>,
 }
 
 /// What a variation resolved to.
@@ -131,15 +136,33 @@ impl StackSpec {
             self.processes.retain(|p| !is_planner(p) && !p.alternative_to.as_ref().is_some_and(|a| planners.contains(a)));
         }
         let planner = self.processes.iter().any(|p| is_planner(p) && p.alternative_to.is_none());
-        let scenario = match &self.scenario.file {
-            None if opts.push.is_some() || opts.push_at.is_some() => return Err("--push: the stack names no [scenario] file".into()),
+        // A --scenario file is checked here (a typo would otherwise surface as a bridge that
+        // exits at start-up); the stack's own file may name an installed path (`launch systemd`
+        // resolves against the share directory of the robot computer).
+        if let Some(f) = opts.scenario.as_ref().filter(|f| !f.is_file()) {
+            return Err(format!("--scenario: {} does not exist", f.display()));
+        }
+        let source = match (&opts.scenario, &self.scenario.file) {
+            (Some(f), _) => Some(f.clone()),
+            (None, Some(f)) => Some(root.join(f)),
+            (None, None) => None,
+        };
+        let scenario = match source {
+            None if opts.push.is_some() || opts.push_at.is_some() => {
+                return Err("--push: the stack names no [scenario] file (and no --scenario was given)".into())
+            }
             None => None,
-            Some(f) => {
-                let src = root.join(f);
+            Some(src) => {
                 if opts.push.is_some() || opts.push_at.is_some() {
                     let text = std::fs::read_to_string(&src).map_err(|e| format!("{}: {e}", src.display()))?;
                     let new = with_lateral_push(&text, opts.push, opts.push_at)?;
                     let dst = out.join("scenario.toml");
+                    if dst == src {
+                        return Err(format!(
+                            "--push would overwrite the --scenario file {} itself: put it elsewhere than the run's output directory",
+                            src.display()
+                        ));
+                    }
                     std::fs::write(&dst, new).map_err(|e| format!("{}: {e}", dst.display()))?;
                     Some(dst)
                 } else {
@@ -242,5 +265,33 @@ args = ["--wait-for-trajectory"]
         assert!(!none.contains("[[push]]"));
         let mut s = StackSpec::parse("name='x'\n[[process]]\nname='a'\npackage='p'\nbin='b'\n").unwrap();
         assert!(s.resolve(&RunOptions { no_planner: true, ..Default::default() }, &root(), &std::env::temp_dir()).is_err());
+    }
+
+    #[test]
+    fn a_scenario_option_replaces_the_stacks_file_and_pushes_still_apply_on_top() {
+        let out = std::env::temp_dir().join(format!("launch_variant_scenario_{}", std::process::id()));
+        let run = out.join("run");
+        std::fs::create_dir_all(&run).unwrap();
+        let own = out.join("own.toml");
+        std::fs::write(&own, "name = 'own'\nduration-s = 3.0\nseed = 11\n[[motor-block]]\ntime-s = 1.0\nduration-s = 0.15\n").unwrap();
+        // Alone: the bridge gets exactly that file, not the stack's.
+        let mut s = StackSpec::parse(STACK).unwrap();
+        let r = s.resolve(&RunOptions { scenario: Some(own.clone()), ..Default::default() }, &root(), &run).unwrap();
+        assert_eq!(r.scenario.as_deref(), Some(own.as_path()));
+        let bridge = &s.processes[1].args;
+        assert_eq!(bridge[3], own.display().to_string(), "{bridge:?}");
+        // With a push: the rewrite starts from the --scenario file (its seed, duration, block).
+        let mut s = StackSpec::parse(STACK).unwrap();
+        let opts = RunOptions { scenario: Some(own.clone()), push: Some(1.0), push_at: Some(2.0), ..Default::default() };
+        let r = s.resolve(&opts, &root(), &run).unwrap();
+        let doc: toml::Table = toml::from_str(&std::fs::read_to_string(r.scenario.unwrap()).unwrap()).unwrap();
+        assert_eq!((doc["seed"].as_integer(), doc["duration-s"].as_float()), (Some(11), Some(3.0)));
+        assert_eq!(doc["motor-block"].as_array().unwrap().len(), 1);
+        assert_eq!(doc["push"].as_array().unwrap()[0]["speed-mps"].as_float(), Some(1.0));
+        // A missing file is named, not passed on to the bridge.
+        let mut s = StackSpec::parse(STACK).unwrap();
+        let e = s.resolve(&RunOptions { scenario: Some(out.join("nosuch.toml")), ..Default::default() }, &root(), &run).unwrap_err();
+        assert!(e.contains("nosuch.toml"), "{e}");
+        std::fs::remove_dir_all(&out).unwrap();
     }
 }
