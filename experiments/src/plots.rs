@@ -1,0 +1,183 @@
+//! SVG plots of a sweep, into `<out>/plots/`, from the trials' `trace.csv` (see [`crate::trace`]):
+//!
+//! - Table II (the paper's Figs. 9-10): per push speed and push time, the base's lateral position
+//!   against time, one curve per controller, the push marked; a grey circle where a robot fell
+//!   (first trunk contact if the bridge reported it, else the first sample below 0.15 m, else the
+//!   end of the run); `lateral_<speed>.svg` puts all push times of a speed on one page.
+//! - Table III (Fig. 14): per controller, base height, lateral and forward position against time,
+//!   one curve per seed, the block window shaded: `motor_block_<controller>.svg`.
+
+use std::path::{Path, PathBuf};
+
+use plotters::prelude::*;
+
+use crate::tables::speed;
+use crate::trace::{read_trace, Sample};
+use crate::trial::{Controller, TrialRow};
+
+type PlotResult<T> = Result<T, Box<dyn std::error::Error>>;
+
+const PALETTE: [RGBColor; 6] =
+    [RGBColor(31, 119, 180), RGBColor(214, 39, 40), RGBColor(44, 160, 44), RGBColor(255, 127, 14), RGBColor(148, 103, 189), RGBColor(120, 120, 120)];
+
+/// Trunk height below which a robot counts as fallen (`robot::fall`), m.
+const FALL_HEIGHT_M: f64 = 0.15;
+
+fn colour(c: Controller) -> RGBColor {
+    match c {
+        Controller::Hilqr => PALETTE[0],
+        Controller::ConvexMpc => PALETTE[1],
+        Controller::InstantQp => PALETTE[2],
+    }
+}
+
+fn trace_of(row: &TrialRow) -> Option<Vec<Sample>> {
+    read_trace(&Path::new(&row.dir).join("trace.csv")).ok().filter(|t| !t.is_empty())
+}
+
+/// Where a fallen trial is marked: (t, lateral) at its first body contact, else at its first
+/// sample under the fall height, else at its end.
+fn fall_point(row: &TrialRow, tr: &[Sample]) -> Option<(f64, f64)> {
+    if !row.result.fell {
+        return None;
+    }
+    let y0 = tr[0].p[1];
+    let at = row.result.first_body_contact_s.and_then(|t| tr.iter().find(|s| s.t >= t)).or_else(|| tr.iter().find(|s| s.p[2] < FALL_HEIGHT_M)).or(tr.last())?;
+    Some((at.t, at.p[1] - y0))
+}
+
+struct Series {
+    label: String,
+    colour: RGBColor,
+    points: Vec<(f64, f64)>,
+    fell_at: Option<(f64, f64)>,
+}
+
+fn range(series: &[Series], extra: &[f64]) -> (f64, f64, f64, f64) {
+    let mut b = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    for &(x, y) in series.iter().flat_map(|s| s.points.iter()) {
+        if x.is_finite() && y.is_finite() {
+            b = (b.0.min(x), b.1.max(x), b.2.min(y), b.3.max(y));
+        }
+    }
+    for &y in extra {
+        b = (b.0, b.1, b.2.min(y), b.3.max(y));
+    }
+    if !b.0.is_finite() {
+        return (0.0, 1.0, -1.0, 1.0);
+    }
+    let pad = ((b.3 - b.2) * 0.05).max(1e-3);
+    (b.0, b.1.max(b.0 + 1e-3), b.2 - pad, b.3 + pad)
+}
+
+/// Draws one panel of curves (with a shaded window and a vertical marker, if given).
+fn panel(
+    area: &DrawingArea<SVGBackend, plotters::coord::Shift>,
+    title: &str,
+    y_label: &str,
+    series: &[Series],
+    shade: Option<(f64, f64)>,
+    mark: Option<f64>,
+) -> PlotResult<()> {
+    let (x0, x1, y0, y1) = range(series, &[]);
+    let mut chart =
+        ChartBuilder::on(area).caption(title, ("sans-serif", 15)).margin(8).x_label_area_size(30).y_label_area_size(60).build_cartesian_2d(x0..x1, y0..y1)?;
+    chart.configure_mesh().x_desc("robot time [s]").y_desc(y_label).draw()?;
+    if let Some((a, b)) = shade {
+        chart.draw_series(std::iter::once(Rectangle::new([(a, y0), (b, y1)], RGBColor(200, 200, 200).mix(0.5).filled())))?;
+    }
+    if let Some(t) = mark {
+        chart.draw_series(std::iter::once(PathElement::new(vec![(t, y0), (t, y1)], BLACK.stroke_width(1))))?;
+    }
+    for s in series {
+        let col = s.colour;
+        chart
+            .draw_series(LineSeries::new(s.points.iter().copied(), col.stroke_width(2)))?
+            .label(s.label.clone())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2)));
+        if let Some(p) = s.fell_at {
+            chart.draw_series(std::iter::once(Circle::new(p, 7, RGBColor(128, 128, 128).filled())))?;
+        }
+    }
+    chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw()?;
+    Ok(())
+}
+
+/// Table II plots: one page per push speed, one panel per push time (lateral position from the
+/// start against time, one curve per controller). Returns the files written.
+pub fn table2_plots(rows: &[&TrialRow], out: &Path) -> PlotResult<Vec<PathBuf>> {
+    std::fs::create_dir_all(out)?;
+    let mut speeds: Vec<f64> = rows.iter().filter_map(|r| r.spec.push_mps).collect();
+    speeds.sort_by(f64::total_cmp);
+    speeds.dedup();
+    let mut files = Vec::new();
+    for v in speeds {
+        let mut times: Vec<f64> = rows.iter().filter(|r| r.spec.push_mps == Some(v)).filter_map(|r| r.spec.push_at_s).collect();
+        times.sort_by(f64::total_cmp);
+        times.dedup();
+        let path = out.join(format!("lateral_{}.svg", speed(v).replace('.', "p")));
+        files.push(path.clone());
+        let root = SVGBackend::new(&path, (1000, 240 * times.len().max(1) as u32)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let root = root.titled(&format!("Lateral push {} m/s (world +y): base lateral position, grey circle = fell", speed(v)), ("sans-serif", 20))?;
+        for (area, t) in root.split_evenly((times.len().max(1), 1)).iter().zip(&times) {
+            let mut series = Vec::new();
+            let mut trials: Vec<&&TrialRow> = rows.iter().filter(|r| r.spec.push_mps == Some(v) && r.spec.push_at_s == Some(*t)).collect();
+            trials.sort_by_key(|r| (r.spec.controller, r.spec.seed));
+            for r in trials {
+                let Some(tr) = trace_of(r) else { continue };
+                let y0 = tr[0].p[1];
+                series.push(Series {
+                    label: format!("{}{}", r.spec.controller.paper_name(), if r.result.fell { " (fell)" } else { "" }),
+                    colour: colour(r.spec.controller),
+                    points: tr.iter().map(|s| (s.t, s.p[1] - y0)).collect(),
+                    fell_at: fall_point(r, &tr),
+                });
+            }
+            panel(area, &format!("push at {t} s"), "lateral y [m]", &series, None, Some(*t))?;
+        }
+        root.present()?;
+    }
+    Ok(files)
+}
+
+/// Table III plots: one page per controller, panels base height, lateral and forward position
+/// (from the start), one curve per seed, the block window shaded. Returns the files written.
+pub fn table3_plots(rows: &[&TrialRow], out: &Path) -> PlotResult<Vec<PathBuf>> {
+    std::fs::create_dir_all(out)?;
+    let mut files = Vec::new();
+    for c in Controller::ALL {
+        let mut trials: Vec<&&TrialRow> = rows.iter().filter(|r| r.spec.controller == c).collect();
+        if trials.is_empty() {
+            continue;
+        }
+        trials.sort_by_key(|r| r.spec.seed);
+        let traces: Vec<(&&TrialRow, Vec<Sample>)> = trials.iter().filter_map(|r| trace_of(r).map(|t| (*r, t))).collect();
+        let window = trials[0].spec.block_at_s.zip(trials[0].spec.block_ms).map(|(a, ms)| (a, a + ms * 1e-3));
+        let path = out.join(format!("motor_block_{}.svg", c.name()));
+        files.push(path.clone());
+        let root = SVGBackend::new(&path, (1000, 720)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let root = root.titled(&format!("{}: motor block (shaded), one curve per seed", c.paper_name()), ("sans-serif", 20))?;
+        let panels: [(&str, &str, usize, bool); 3] =
+            [("base height", "z [m]", 2, false), ("lateral position", "y [m]", 1, true), ("forward position", "x [m]", 0, true)];
+        for (area, (title, label, axis, relative)) in root.split_evenly((3, 1)).iter().zip(panels) {
+            let series: Vec<Series> = traces
+                .iter()
+                .enumerate()
+                .map(|(i, (r, tr))| {
+                    let base = if relative { tr[0].p[axis] } else { 0.0 };
+                    Series {
+                        label: format!("seed {}", r.spec.seed),
+                        colour: PALETTE[i % PALETTE.len()],
+                        points: tr.iter().map(|s| (s.t, s.p[axis] - base)).collect(),
+                        fell_at: None,
+                    }
+                })
+                .collect();
+            panel(area, title, label, &series, window, None)?;
+        }
+        root.present()?;
+    }
+    Ok(files)
+}

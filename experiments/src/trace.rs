@@ -1,0 +1,115 @@
+//! The base trace of a trial for the plots: `record export run.mcap` (CSV per topic), from its
+//! `ground_truth.csv` (the true state: `robot_time_s`, base position `px, py, pz`, and per leg
+//! `<LEG>_contact`) every 10th sample, kept as `trace.csv` in the trial directory; the full
+//! export is deleted (70 MB per 10 s trial), the recording stays.
+
+use std::path::Path;
+use std::process::{Command, Stdio};
+
+/// Ground-truth samples kept: one in this many (1 kHz → 100 Hz).
+pub const DECIMATION: usize = 10;
+
+/// One trace sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    /// Robot time, s.
+    pub t: f64,
+    /// Base position, world, m.
+    pub p: [f64; 3],
+    /// True contact mask, bit i = SDK leg i.
+    pub mask: u8,
+}
+
+/// Picks the columns out of `ground_truth.csv`'s text.
+pub fn parse_ground_truth(text: &str, every: usize) -> Result<Vec<Sample>, String> {
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().ok_or("ground_truth.csv is empty")?.split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).ok_or_else(|| format!("ground_truth.csv has no column `{name}`"));
+    let (t, x, y, z) = (col("robot_time_s")?, col("px")?, col("py")?, col("pz")?);
+    let contact = [col("FR_contact")?, col("FL_contact")?, col("RR_contact")?, col("RL_contact")?];
+    let mut out = Vec::new();
+    for (k, line) in lines.enumerate() {
+        if k % every.max(1) != 0 {
+            continue;
+        }
+        let f: Vec<&str> = line.split(',').collect();
+        let num = |i: usize| f.get(i).and_then(|s| s.parse::<f64>().ok()).ok_or_else(|| format!("ground_truth.csv row {}: column {i}", k + 2));
+        let mut mask = 0u8;
+        for (leg, &c) in contact.iter().enumerate() {
+            if num(c)? > 0.5 {
+                mask |= 1 << leg;
+            }
+        }
+        out.push(Sample { t: num(t)?, p: [num(x)?, num(y)?, num(z)?], mask });
+    }
+    Ok(out)
+}
+
+/// Writes samples as `t,x,y,z,mask`.
+pub fn to_csv(samples: &[Sample]) -> String {
+    let mut s = String::from("t,x,y,z,mask\n");
+    for p in samples {
+        s += &format!("{},{},{},{},{}\n", p.t, p.p[0], p.p[1], p.p[2], p.mask);
+    }
+    s
+}
+
+/// Reads `trace.csv`.
+pub fn read_trace(path: &Path) -> Result<Vec<Sample>, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    text.lines()
+        .skip(1)
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            let n = |i: usize| f.get(i).and_then(|s| s.parse::<f64>().ok()).ok_or_else(|| format!("{}: bad row `{l}`", path.display()));
+            Ok(Sample { t: n(0)?, p: [n(1)?, n(2)?, n(3)?], mask: n(4)? as u8 })
+        })
+        .collect()
+}
+
+/// Exports `dir/run.mcap` with `record export` and keeps `dir/trace.csv`.
+pub fn export_trace(bin_dir: &Path, dir: &Path) -> Result<(), String> {
+    let mcap = dir.join("run.mcap");
+    if !mcap.is_file() {
+        return Err(format!("{} does not exist", mcap.display()));
+    }
+    let csv_dir = dir.join("csv");
+    let status = Command::new(bin_dir.join("record"))
+        .arg("export")
+        .arg(&mcap)
+        .arg("--out")
+        .arg(&csv_dir)
+        .stdout(Stdio::null())
+        .stderr(Stdio::inherit())
+        .status()
+        .map_err(|e| format!("cannot run record: {e}"))?;
+    if !status.success() {
+        return Err(format!("record export failed ({status})"));
+    }
+    let text = std::fs::read_to_string(csv_dir.join("ground_truth.csv")).map_err(|e| format!("ground_truth.csv: {e}"))?;
+    let samples = parse_ground_truth(&text, DECIMATION)?;
+    std::fs::write(dir.join("trace.csv"), to_csv(&samples)).map_err(|e| e.to_string())?;
+    let _ = std::fs::remove_dir_all(&csv_dir);
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_ground_truth_columns_are_found_by_name_and_round_trip() {
+        let text = "stamp_s,seq,robot_time_s,px,py,pz,FR_contact,FR_probability,FL_contact,RR_contact,RL_contact\n\
+                    0.1,0,0.001,0.0,0.01,0.28,1,1,1,0,1\n\
+                    0.2,1,0.002,0.0,0.02,0.27,0,1,1,1,1\n\
+                    0.3,2,0.003,0.1,0.03,0.26,0,1,0,0,0\n";
+        let s = parse_ground_truth(text, 2).unwrap();
+        assert_eq!(s, [Sample { t: 0.001, p: [0.0, 0.01, 0.28], mask: 0b1011 }, Sample { t: 0.003, p: [0.1, 0.03, 0.26], mask: 0 }]);
+        let dir = std::env::temp_dir().join(format!("exp_trace_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("trace.csv"), to_csv(&s)).unwrap();
+        assert_eq!(read_trace(&dir.join("trace.csv")).unwrap(), s);
+        std::fs::remove_dir_all(&dir).unwrap();
+        assert!(parse_ground_truth("robot_time_s,px\n", 1).unwrap_err().contains("py"));
+    }
+}
