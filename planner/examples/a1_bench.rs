@@ -26,7 +26,7 @@ use hilqr::solver::forward::trajectory_cost;
 use hilqr::solver::linearize::{linearize_step, PreEventMap};
 use hilqr::system::{InputMatrix, TangentMatrix};
 use hilqr::{HybridSystem, SolverSettings};
-use planner::{ProblemSettings, StandProblem, A1};
+use planner::{ProblemSettings, TrackingProblem, A1};
 use robot::{NDX, NQ, NUM_MOTORS};
 use std::sync::Arc;
 use std::time::Instant;
@@ -73,7 +73,7 @@ fn fast_solver_settings(s: &mut SolverSettings) {
 
 /// Component medians (ms) for one setting.
 fn components(a1: &A1, settings: &ProblemSettings, is_fast: bool, pool: &Arc<rayon::ThreadPool>, reps: usize) -> serde_json::Value {
-    let mut p = StandProblem::new(a1, settings, Some(Arc::clone(pool))).expect("problem");
+    let mut p = TrackingProblem::stand(a1, settings, Some(Arc::clone(pool))).expect("problem");
     if is_fast {
         fast_solver_settings(&mut p.solver.settings);
     }
@@ -160,7 +160,7 @@ fn iteration_ms(a1: &A1, settings: &ProblemSettings, is_fast: bool, pool: &Arc<r
     let mut times = Vec::new();
     for vy in [0.3, 0.6, 1.0] {
         let s = ProblemSettings { max_iterations: 8, ..*settings };
-        let mut p = StandProblem::new(a1, &s, Some(Arc::clone(pool))).expect("problem");
+        let mut p = TrackingProblem::stand(a1, &s, Some(Arc::clone(pool))).expect("problem");
         if is_fast {
             fast_solver_settings(&mut p.solver.settings);
         }

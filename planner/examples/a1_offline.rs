@@ -9,7 +9,7 @@
 use clap::Parser;
 use dynamics::StanceSet;
 use hilqr::{ExtensionRule, HybridSystem, SolveStatus, Trajectory, TransitionLinearization};
-use planner::{ProblemSettings, StandProblem, A1};
+use planner::{ProblemSettings, TrackingProblem, A1};
 use plotters::prelude::*;
 use robot::{NQ, NUM_LEGS, NUM_MOTORS, NX};
 use std::path::{Path, PathBuf};
@@ -97,7 +97,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             if args.no_force_terms {
                 settings.weights.internal_force_weight = 0.0;
             }
-            let mut problem = StandProblem::new(&a1, &settings, Some(Arc::clone(&pool)))?;
+            let mut problem = TrackingProblem::stand(&a1, &settings, Some(Arc::clone(&pool)))?;
             let mut x0 = problem.stand.x;
             x0[NQ + 1] = vy;
             let t = std::time::Instant::now();

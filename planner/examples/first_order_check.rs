@@ -11,7 +11,7 @@ use dynamics::StanceSet;
 use hilqr::rollout::{BatchRollout, Candidate, PolicyBatch, PolicyScratch, RolloutShape, RolloutSlot, RolloutSpec};
 use hilqr::solver::forward::rollout_cost;
 use hilqr::HybridSystem;
-use planner::{ProblemSettings, StandProblem, A1};
+use planner::{ProblemSettings, TrackingProblem, A1};
 use robot::NQ;
 use std::sync::Arc;
 #[derive(Parser)]
@@ -66,7 +66,7 @@ fn main() {
     if let Some(mu) = args.plan_friction {
         s.weights.friction_coefficient = mu;
     }
-    let mut p = StandProblem::new(&a1, &s, Some(pool.clone())).unwrap();
+    let mut p = TrackingProblem::stand(&a1, &s, Some(pool.clone())).unwrap();
     let mut x0 = p.stand.x;
     x0[NQ + 1] = args.velocity;
     let r = p.solve(&x0, StanceSet::ALL4).unwrap();

@@ -61,7 +61,7 @@ fn main() {
     for vy in [0.3, 1.0] {
         let run = |substeps: usize| {
             let settings = planner::ProblemSettings { substeps, max_iterations: 0, ..Default::default() };
-            let mut p = planner::StandProblem::new(&a1, &settings, None).expect("problem");
+            let mut p = planner::TrackingProblem::stand(&a1, &settings, None).expect("problem");
             let mut x0 = p.stand.x;
             x0[robot::NQ + 1] = vy;
             p.solve(&x0, dynamics::StanceSet::ALL4).expect("rollout");

@@ -23,16 +23,21 @@
 
 use crate::step::knot_forces;
 use crate::system::{A1Data, A1};
+use dynamics::chart::State;
+use dynamics::StanceSet;
 use hilqr::cost::{Cost, RunningExpansion, StateExpansion};
 use hilqr::mpc::{HybridReference, TrackingCost, TrackingWeights};
 use hilqr::rollout::RolloutBuffer;
-use dynamics::chart::State;
-use dynamics::StanceSet;
 use nalgebra::SMatrix;
 use robot::{NDX, NUM_LEGS, NUM_MOTORS, NX};
 use std::sync::{Arc, Mutex};
 
 type Torques = nalgebra::SVector<f64, NUM_MOTORS>;
+
+/// Longest time (s) past (before) a target transition for which the hybrid cost update (IV-A)
+/// compares with that transition's extension: a timing error of a touchdown is a few knots;
+/// beyond that the target knot itself is the better comparison.
+pub const MAX_EXTENSION_S: f64 = 0.1;
 
 /// Weights of the A1 objective, in the tangent layout [base position (base frame), base
 /// rotation, joints, base linear velocity (base frame), base angular velocity, joint rates].
@@ -176,7 +181,7 @@ impl A1Cost {
             offset: 0,
             horizon,
             hybrid_update,
-            max_extension: 0.1,
+            max_extension: MAX_EXTENSION_S,
             input_weights: vec![SMatrix::identity() * weights.r_max; horizon],
         };
         let leg_of_joint = std::array::from_fn(|jm| (0..NUM_MOTORS).find(|&m| a1.chart().v_index(m) == 6 + jm).map_or(0, |m| m / 3));
@@ -239,7 +244,9 @@ impl A1Cost {
         forces.len() >= 3 * NUM_LEGS
             && (internal
                 || (self.weights.normal_force_weight != 0.0 || self.weights.friction_weight != 0.0)
-                    && (0..NUM_LEGS).any(|leg| mode.contains(leg) && force_residuals(&self.weights, &forces[3 * leg..3 * leg + 3]).iter().any(|(r, _, w)| *r > 0.0 && *w > 0.0)))
+                    && (0..NUM_LEGS).any(|leg| {
+                        mode.contains(leg) && force_residuals(&self.weights, &forces[3 * leg..3 * leg + 3]).iter().any(|(r, _, w)| *r > 0.0 && *w > 0.0)
+                    }))
     }
 
     /// The force Jacobians of the projected step at (x, u) in `mode` (None on a model error).
@@ -349,7 +356,16 @@ impl Cost<StanceSet, NX, NDX, NUM_MOTORS> for A1Cost {
     fn running_with_forces(&self, k: usize, x: &State, u: &Torques, mode: StanceSet, transitions: usize, forces: &[f64]) -> f64 {
         self.running_in_mode(k, x, u, mode, transitions) + self.force_penalty(mode, x, forces)
     }
-    fn running_expansion_with_forces(&self, k: usize, x: &State, u: &Torques, mode: StanceSet, transitions: usize, forces: &[f64], out: &mut RunningExpansion<NDX, NUM_MOTORS>) {
+    fn running_expansion_with_forces(
+        &self,
+        k: usize,
+        x: &State,
+        u: &Torques,
+        mode: StanceSet,
+        transitions: usize,
+        forces: &[f64],
+        out: &mut RunningExpansion<NDX, NUM_MOTORS>,
+    ) {
         self.running_expansion_in_mode(k, x, u, mode, transitions, out);
         self.add_force_expansion(k, mode, x, u, forces, out);
     }

@@ -13,6 +13,7 @@
 #![warn(missing_docs)]
 
 pub mod cost;
+pub mod gait;
 pub mod mpc;
 pub mod prediction;
 pub mod problem;
@@ -23,10 +24,11 @@ pub mod system;
 pub mod target;
 
 pub use cost::{A1Cost, A1Weights};
-pub use mpc::{MpcSettings, StandMpc};
-pub use problem::{A1Solver, ProblemError, ProblemSettings, StandProblem};
+pub use gait::{Gait, GaitError, GaitEvent, GaitKnot};
+pub use mpc::{Mpc, MpcSettings};
+pub use problem::{A1Solver, ProblemError, ProblemSettings, TrackingProblem};
 pub use rollout::{SimRollout, SimRolloutSettings};
-pub use system::{A1Data, A1Settings, Torques, A1};
 pub use start::{Settled, StartProjector};
 pub use step::StepModel;
+pub use system::{A1Data, A1Settings, Torques, A1};
 pub use target::Stand;

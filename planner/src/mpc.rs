@@ -1,7 +1,8 @@
-//! HiLQR MPC on the stand target (paper IV-B, IV-D): receding-horizon solves from measured
-//! states at arbitrary robot times, warm-started from the previous solution.
+//! HiLQR MPC on a target — the stand, or a recorded gait (paper IV-B, IV-D): receding-horizon
+//! solves from measured states at arbitrary robot times, warm-started from the previous
+//! solution.
 //!
-//! Per [`StandMpc::solve`] at robot time t from (x, mode):
+//! Per [`Mpc::solve`] at robot time t from (x, mode):
 //! - **warm start**: the previous solution is shifted by the knots elapsed, k = round((t − t_prev)/Δ)
 //!   (its buffers and gains rotated in place), and the k freed tail knots are filled from the
 //!   target with the target's gain schedule; the plan's knot 0 is put at t itself — in real time
@@ -14,10 +15,15 @@
 //! - iterations until convergence, the iteration cap, the wall-clock budget (0.25 s by default,
 //!   IV-D) or cancellation, whichever comes first.
 //!
-//! The stand target is the same at every knot, so the target's time index plays no role here;
-//! a walking target would map t to its own knots (issue 17).
+//! The stand target is the same at every knot, so its time index plays no role. A gait target
+//! maps t to its own knots ([`TrackingProblem::offset_at`]: knot 0 at the first solve's t, as
+//! the baselines start their gait clock at their first estimate), and the horizon is moved
+//! there before the shift: the cost, the freed tail and the target candidate all follow the
+//! gait's clock, while the shifted solution keeps its own contact timing (the hybrid cost
+//! update compares an early or late touchdown with the target's extensions, IV-A).
 
-use crate::problem::{ProblemError, ProblemSettings, StandProblem};
+use crate::gait::Gait;
+use crate::problem::{ProblemError, ProblemSettings, TrackingProblem};
 use crate::start::{Settled, StartProjector};
 use crate::system::A1;
 use dynamics::chart::State;
@@ -46,10 +52,10 @@ impl Default for MpcSettings {
     }
 }
 
-/// The receding-horizon controller on the stand target.
-pub struct StandMpc {
+/// The receding-horizon controller.
+pub struct Mpc {
     /// The problem (solver, stand, target).
-    pub problem: StandProblem,
+    pub problem: TrackingProblem,
     settings: MpcSettings,
     last_t: Option<f64>,
     warm_starts: u64,
@@ -58,12 +64,20 @@ pub struct StandMpc {
     settled: Settled,
 }
 
-impl StandMpc {
-    /// Builds the problem and the target's gain schedule once.
+impl Mpc {
+    /// On the stand target; builds the problem and the target's gain schedule once.
     pub fn new(a1: &A1, settings: MpcSettings, pool: Option<Arc<rayon::ThreadPool>>) -> Result<Self, ProblemError> {
-        let mut problem = StandProblem::new(a1, &settings.problem, pool)?;
+        Ok(Self::with_problem(a1, settings, TrackingProblem::stand(a1, &settings.problem, pool)?))
+    }
+
+    /// On a recorded gait (issue 17); its gain schedule is computed once, here.
+    pub fn gait(a1: &A1, settings: MpcSettings, gait: &Gait, pool: Option<Arc<rayon::ThreadPool>>) -> Result<Self, ProblemError> {
+        Ok(Self::with_problem(a1, settings, TrackingProblem::gait(a1, &settings.problem, gait, pool)?))
+    }
+
+    fn with_problem(a1: &A1, settings: MpcSettings, mut problem: TrackingProblem) -> Self {
         problem.solver.settings.time_budget = settings.budget;
-        Ok(Self { problem, settings, last_t: None, warm_starts: 0, cold_starts: 0, start: StartProjector::new(a1), settled: Settled::default() })
+        Self { problem, settings, last_t: None, warm_starts: 0, cold_starts: 0, start: StartProjector::new(a1), settled: Settled::default() }
     }
 
     /// The settings.
@@ -83,12 +97,14 @@ impl StandMpc {
         let dt = self.settings.problem.dt;
         let n = self.settings.problem.horizon;
         let elapsed = self.last_t.map(|p| ((t - p) / dt).round());
+        let offset = self.problem.offset_at(t);
         let report = match elapsed {
             Some(k) if k >= 0.0 && (k as usize) < n => {
                 let k = k as usize;
                 self.problem.solver.shift_horizon(k);
-                self.problem.fill_tail(n - k);
                 self.problem.solver.trajectory_mut().t0 = t;
+                self.problem.set_offset(offset);
+                self.problem.fill_tail(n - k);
                 self.warm_starts += 1;
                 self.problem.solver.solve_warm(x, mode)
             }
@@ -96,6 +112,7 @@ impl StandMpc {
                 self.cold_starts += 1;
                 // The rollouts stamp events on the iterate's clock: start it at t.
                 self.problem.solver.trajectory_mut().t0 = t;
+                self.problem.set_offset(offset);
                 self.problem.solve(x, mode)
             }
         };

@@ -7,7 +7,7 @@ use dynamics::StanceSet;
 use hilqr::rollout::{BatchRollout, Candidate, PolicyBatch, PolicyScratch, RolloutShape, RolloutSlot, RolloutSpec};
 use hilqr::solver::forward::trajectory_cost;
 use hilqr::HybridSystem;
-use planner::{ProblemSettings, StandProblem, A1};
+use planner::{ProblemSettings, TrackingProblem, A1};
 use robot::NQ;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -43,7 +43,7 @@ fn one_iteration_allocates_nothing() {
     let a1 = A1::a1().unwrap();
     let pool = Arc::new(rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap());
     let settings = ProblemSettings { max_iterations: 2, ..ProblemSettings::default() };
-    let mut p = StandProblem::new(&a1, &settings, Some(Arc::clone(&pool))).unwrap();
+    let mut p = TrackingProblem::stand(&a1, &settings, Some(Arc::clone(&pool))).unwrap();
     let mut x0 = p.stand.x;
     x0[NQ + 1] = 1.0; // an iterate with contact events
     p.solve(&x0, StanceSet::ALL4).unwrap();

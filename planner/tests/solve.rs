@@ -4,7 +4,7 @@
 
 use dynamics::StanceSet;
 use hilqr::TransitionLinearization;
-use planner::{ProblemSettings, StandProblem, A1};
+use planner::{ProblemSettings, TrackingProblem, A1};
 use robot::NQ;
 use std::sync::Arc;
 
@@ -12,12 +12,12 @@ fn pool(threads: usize) -> Option<Arc<rayon::ThreadPool>> {
     Some(Arc::new(rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap()))
 }
 
-fn solve(a1: &A1, vy: f64, transition: TransitionLinearization, iterations: usize, threads: usize) -> (hilqr::SolveReport<StanceSet>, StandProblem) {
+fn solve(a1: &A1, vy: f64, transition: TransitionLinearization, iterations: usize, threads: usize) -> (hilqr::SolveReport<StanceSet>, TrackingProblem) {
     solve_with(a1, vy, ProblemSettings { transition, max_iterations: iterations, ..ProblemSettings::default() }, threads)
 }
 
-fn solve_with(a1: &A1, vy: f64, settings: ProblemSettings, threads: usize) -> (hilqr::SolveReport<StanceSet>, StandProblem) {
-    let mut p = StandProblem::new(a1, &settings, pool(threads)).unwrap();
+fn solve_with(a1: &A1, vy: f64, settings: ProblemSettings, threads: usize) -> (hilqr::SolveReport<StanceSet>, TrackingProblem) {
+    let mut p = TrackingProblem::stand(a1, &settings, pool(threads)).unwrap();
     let mut x0 = p.stand.x;
     x0[NQ + 1] = vy;
     let r = p.solve(&x0, StanceSet::ALL4).unwrap();

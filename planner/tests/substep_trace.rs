@@ -6,7 +6,7 @@
 use dynamics::StanceSet;
 use hilqr::rollout::{BatchRollout, Candidate, PolicyBatch, PolicyScratch, RolloutShape, RolloutSlot, RolloutSpec};
 use hilqr::HybridSystem;
-use planner::{ProblemSettings, StandProblem, A1};
+use planner::{ProblemSettings, TrackingProblem, A1};
 use robot::NQ;
 use std::sync::Arc;
 
@@ -17,7 +17,7 @@ fn the_zero_step_candidate_reproduces_the_iterate_at_every_knot() {
     let mut settings = ProblemSettings { max_iterations: 2, ..ProblemSettings::default() };
     // Pure torque, so that nothing but the policy's reference decides the α = 0 rollout.
     settings.rollout.motor_split = false;
-    let mut p = StandProblem::new(&a1, &settings, Some(Arc::clone(&pool))).unwrap();
+    let mut p = TrackingProblem::stand(&a1, &settings, Some(Arc::clone(&pool))).unwrap();
     let mut x0 = p.stand.x;
     x0[NQ + 1] = 0.3;
     p.solve(&x0, StanceSet::ALL4).unwrap();

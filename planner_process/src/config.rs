@@ -59,6 +59,10 @@ pub struct PlannerConfig {
     /// Estimates older than this (wall clock, from the estimator's stamp to receipt) are not
     /// planned from in real time, ms. Default 50.
     pub max_estimate_age_ms: f64,
+    /// A recorded gait to track (a `gait_reference` file, e.g.
+    /// `gait_reference/refs/trot_0p2.json`; relative paths from the working directory). Its
+    /// knot 0 is put at the first estimate planned from. Absent: the stand target.
+    pub gait_reference: Option<std::path::PathBuf>,
     /// Objective weights (default [`PlannerConfig::closed_loop_weights`]). A `[weights]` table
     /// in a file starts from `planner::A1Weights`' defaults for the keys it omits, so give
     /// `position-xy` there too.
@@ -94,6 +98,7 @@ impl Default for PlannerConfig {
             threads: 2,
             cores: Vec::new(),
             max_estimate_age_ms: 50.0,
+            gait_reference: None,
             weights: Self::closed_loop_weights(),
         }
     }

@@ -1,6 +1,7 @@
 //! The HiLQR MPC planner process (issue 15): `EstimatedState` in, `Trajectory` out.
 //!
 //! - [`config`]: the settings file and the two clocks (lock-step, real time);
+//! - [`gait`]: the walking target from a `gait_reference` file;
 //! - [`admit`]: which estimates are planned from, and when plans are withheld (bad input);
 //! - [`pack`]: a HiLQR iterate as a `Trajectory` (knots, gains and forces in the SDK chart,
 //!   transition records with the masks around each event and their reference extensions);
@@ -12,6 +13,7 @@
 
 pub mod admit;
 pub mod config;
+pub mod gait;
 pub mod pack;
 pub mod worker;
 

@@ -32,12 +32,16 @@ struct Args {
     /// newest state, the 0.25 s budget, intermediate iterates.
     #[arg(long, value_enum, default_value = "real-time")]
     clock: Clock,
+    /// Track this recorded gait (a `gait_reference` file) instead of the stand; overrides the
+    /// settings file's `gait-reference`.
+    #[arg(long)]
+    gait_reference: Option<std::path::PathBuf>,
 }
 
 fn main() {
     let args = Args::parse();
-    let cfg: PlannerConfig = match load_config(args.common.config.as_deref(), args.common.print_config) {
-        Ok(c) => c,
+    let cfg: PlannerConfig = match load_config::<PlannerConfig>(args.common.config.as_deref(), args.common.print_config) {
+        Ok(c) => PlannerConfig { gait_reference: args.gait_reference.clone().or(c.gait_reference), ..c },
         Err(e) => {
             eprintln!("planner: {e}");
             std::process::exit(2);
@@ -84,7 +88,15 @@ fn run(prefix: &str, cfg: &PlannerConfig, clock: Clock, settings: planner::MpcSe
     let pool = worker::thread_pool(cfg.threads, &cfg.cores)?;
     let built = Instant::now();
     let publish_intermediate = clock == Clock::RealTime && cfg.publish_intermediate;
-    let w = worker::spawn(&a1, settings, pool, publish_intermediate)?;
+    let gait = match &cfg.gait_reference {
+        Some(path) => {
+            let g = planner_process::gait::load(path, settings.problem.dt)?;
+            info!(file = %path.display(), knots = g.knots.len(), events = g.events.len(), "target: recorded gait");
+            Some(g)
+        }
+        None => None,
+    };
+    let w = worker::spawn(&a1, settings, gait.as_ref(), pool, publish_intermediate)?;
     let build_ms = built.elapsed().as_secs_f64() * 1e3;
     info!(build_ms, horizon = settings.problem.horizon, clock = ?clock, "target gain schedule computed");
 

@@ -1,4 +1,4 @@
-//! The solver thread: HiLQR MPC ([`planner::StandMpc`]) on its own rayon pool, fed jobs (a
+//! The solver thread: HiLQR MPC ([`planner::Mpc`]) on its own rayon pool, fed jobs (a
 //! state to plan from) and handing back packed plans.
 //!
 //! iceoryx2 ports are not `Send`, so the process's main thread owns every port and publishes;
@@ -15,7 +15,7 @@ use dynamics::StanceSet;
 use hilqr::solver::{CancelToken, ImprovedIterate};
 use hilqr::SolveStatus;
 use msgs::Trajectory;
-use planner::{MpcSettings, StandMpc, A1};
+use planner::{Mpc, MpcSettings, A1};
 use robot::{NDX, NUM_MOTORS, NX};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
@@ -120,8 +120,18 @@ pub fn thread_pool(threads: usize, cores: &[usize]) -> Result<Arc<rayon::ThreadP
 
 /// Builds the MPC (the target's gain schedule is computed here, before the first state) and
 /// starts the solver thread.
-pub fn spawn(a1: &A1, settings: MpcSettings, pool: Arc<rayon::ThreadPool>, publish_intermediate: bool) -> Result<WorkerHandles, planner::ProblemError> {
-    let mut mpc = StandMpc::new(a1, settings, Some(pool))?;
+/// The target is `gait` when given, else the stand.
+pub fn spawn(
+    a1: &A1,
+    settings: MpcSettings,
+    gait: Option<&planner::Gait>,
+    pool: Arc<rayon::ThreadPool>,
+    publish_intermediate: bool,
+) -> Result<WorkerHandles, planner::ProblemError> {
+    let mut mpc = match gait {
+        Some(g) => Mpc::gait(a1, settings, g, Some(pool))?,
+        None => Mpc::new(a1, settings, Some(pool))?,
+    };
     let cancel = mpc.problem.solver.cancel_token();
     let (jobs_tx, jobs_rx) = bounded::<Job>(1);
     let (out_tx, out_rx) = bounded::<FromWorker>(2 * PLAN_BUFFERS + 2);
@@ -131,8 +141,27 @@ pub fn spawn(a1: &A1, settings: MpcSettings, pool: Arc<rayon::ThreadPool>, publi
     }
     let integrator = mpc.problem.solver.settings.integrator;
     let packer = PlanPacker::new(a1, integrator, settings.problem.horizon, mpc.problem.solver.settings.max_segments);
-    let meta = PlanMeta { trajectory_id: 0, t0_robot_ns: 0, estimated_state_seq: 0, iteration: 0, converged: false, final_plan: false, solve_start_ns: 0, solve_duration_ns: 0 };
-    let shared = Arc::new(Mutex::new(Shared { packer, meta, free: free_rx, recycle: free_tx.clone(), out: out_tx, publish_intermediate, next_id: 0, intermediates: 0, skipped: 0 }));
+    let meta = PlanMeta {
+        trajectory_id: 0,
+        t0_robot_ns: 0,
+        estimated_state_seq: 0,
+        iteration: 0,
+        converged: false,
+        final_plan: false,
+        solve_start_ns: 0,
+        solve_duration_ns: 0,
+    };
+    let shared = Arc::new(Mutex::new(Shared {
+        packer,
+        meta,
+        free: free_rx,
+        recycle: free_tx.clone(),
+        out: out_tx,
+        publish_intermediate,
+        next_id: 0,
+        intermediates: 0,
+        skipped: 0,
+    }));
     let hook = Arc::clone(&shared);
     mpc.problem.solver.set_iterate_callback(Some(Box::new(move |it: &ImprovedIterate<'_, StanceSet, NX, NDX, NUM_MOTORS>| {
         let Ok(mut s) = hook.lock() else { return };
@@ -144,7 +173,14 @@ pub fn spawn(a1: &A1, settings: MpcSettings, pool: Arc<rayon::ThreadPool>, publi
             return;
         };
         let id = s.take_id();
-        let meta = PlanMeta { trajectory_id: id, iteration: it.iteration as u32, final_plan: false, converged: false, solve_duration_ns: it.elapsed.as_nanos() as u64, ..s.meta };
+        let meta = PlanMeta {
+            trajectory_id: id,
+            iteration: it.iteration as u32,
+            final_plan: false,
+            converged: false,
+            solve_duration_ns: it.elapsed.as_nanos() as u64,
+            ..s.meta
+        };
         let gk = |k: usize| it.rollout.gain_knots.get(k).copied().unwrap_or(k);
         match s.packer.pack(&mut buf, it.trajectory, it.gains, it.rollout, &gk, &meta) {
             Ok(()) => {
@@ -174,11 +210,21 @@ pub fn spawn(a1: &A1, settings: MpcSettings, pool: Arc<rayon::ThreadPool>, publi
 
 impl SolveSummary {
     fn failed(t0: u64, why: &str) -> Self {
-        Self { t0_robot_ns: t0, status: Err(why.into()), iterations: 0, cost: f64::NAN, solve_ns: 0, warm: false, intermediates: 0, skipped: 0, pack_error: None }
+        Self {
+            t0_robot_ns: t0,
+            status: Err(why.into()),
+            iterations: 0,
+            cost: f64::NAN,
+            solve_ns: 0,
+            warm: false,
+            intermediates: 0,
+            skipped: 0,
+            pack_error: None,
+        }
     }
 }
 
-fn solve_one(mpc: &mut StandMpc, shared: &Arc<Mutex<Shared>>, job: &Job) -> SolveSummary {
+fn solve_one(mpc: &mut Mpc, shared: &Arc<Mutex<Shared>>, job: &Job) -> SolveSummary {
     {
         let Ok(mut s) = shared.lock() else { return SolveSummary::failed(job.t0_robot_ns, "poisoned") };
         s.meta = PlanMeta {

@@ -48,13 +48,32 @@ impl<M: Copy + PartialEq, const NX: usize, const NU: usize> HybridReference<M, N
     where
         S: HybridSystem<NX, NDX, NU, Mode = M>,
     {
+        let n = traj.horizon();
+        Self::with_extension_window(system, integrator, traj, hold_input, max_segments, n + 1)
+    }
+
+    /// Like [`HybridReference::new`], with each extension computed for at most `window` knots
+    /// past (before) its transition: what a long target needs when its cost compares with
+    /// extensions only within a short time of a transition ([`HybridReference::target`]'s
+    /// `max_extension`); beyond the window the segment's end (start) state is held.
+    pub fn with_extension_window<S, const NDX: usize>(
+        system: &S,
+        integrator: &IntegratorSettings,
+        traj: Trajectory<M, NX, NU>,
+        hold_input: Input<NU>,
+        max_segments: usize,
+        window: usize,
+    ) -> Result<Self, ReferenceError>
+    where
+        S: HybridSystem<NX, NDX, NU, Mode = M>,
+    {
         let finite = traj.xs.iter().all(|x| x.iter().all(|v| v.is_finite())) && traj.us.iter().all(|u| u.iter().all(|v| v.is_finite()));
         if !finite || !hold_input.iter().all(|v| v.is_finite()) {
             return Err(ReferenceError::NonFinite);
         }
         let mut traj = traj;
         traj.recount_transitions();
-        let mut ext = Extensions::new(max_segments.max(1), traj.horizon());
+        let mut ext = Extensions::with_window(max_segments.max(1), traj.horizon(), window);
         if !ext.rebuild(&traj) {
             return Err(ReferenceError::TooManySegments { max_segments });
         }

@@ -52,15 +52,28 @@ pub struct Extensions<M, const NX: usize> {
     pub segments: Vec<Segment<M, NX>>,
     forward: Vec<Vec<State<NX>>>,
     backward: Vec<Vec<State<NX>>>,
+    /// Knots [`Extensions::fill`] computes per extension (a long target needs only the few
+    /// knots its cost may compare with, not the whole horizon).
+    window: usize,
 }
 
 impl<M: Copy + PartialEq, const NX: usize> Extensions<M, NX> {
     /// Sizes the buffers for `max_segments` segments over `n` steps.
     pub fn new(max_segments: usize, n: usize) -> Self {
+        Self::with_window(max_segments, n, n + 1)
+    }
+
+    /// Like [`Extensions::new`], but [`Extensions::fill`] computes at most `window` knots of each
+    /// extension (forward past the segment's end step, backward before its start step); the
+    /// buffers are sized for that. For a long MPC target (a 10 s gait has hundreds of segments)
+    /// whose cost uses extensions only within a short time of each transition.
+    pub fn with_window(max_segments: usize, n: usize, window: usize) -> Self {
+        let cap = window.min(n + 1);
         Self {
             segments: Vec::with_capacity(max_segments),
-            forward: (0..max_segments).map(|_| Vec::with_capacity(n + 1)).collect(),
-            backward: (0..max_segments).map(|_| Vec::with_capacity(n + 1)).collect(),
+            forward: (0..max_segments).map(|_| Vec::with_capacity(cap)).collect(),
+            backward: (0..max_segments).map(|_| Vec::with_capacity(cap)).collect(),
+            window: window.max(1),
         }
     }
 
@@ -150,17 +163,21 @@ impl<M: Copy + PartialEq, const NX: usize> Extensions<M, NX> {
     }
 
     /// Computes every extension state of every segment over the whole horizon (forward
-    /// extensions up to knot N, backward ones down to knot 0), so that [`Extensions::cached_state`]
-    /// can answer without `&mut`. Used for a fixed reference that many threads read (the MPC's
-    /// target, IV-A).
+    /// extensions up to knot N, backward ones down to knot 0; at most the window's knots of
+    /// each, see [`Extensions::with_window`]), so that [`Extensions::cached_state`] can answer
+    /// without `&mut`. Used for a fixed reference that many threads read (the MPC's target, IV-A).
     pub fn fill<S, const NDX: usize, const NU: usize>(&mut self, sys: &S, data: &mut S::Data, integ: &IntegratorSettings, r: &Trajectory<M, NX, NU>)
     where
         S: HybridSystem<NX, NDX, NU, Mode = M>,
     {
         let n = r.horizon();
+        let w = self.window;
         for j in 0..self.segments.len() {
-            let _ = self.state(sys, data, integ, r, ReferenceSource::Forward(j), n);
-            let _ = self.state(sys, data, integ, r, ReferenceSource::Backward(j), 0);
+            let seg = self.segments[j];
+            let last = seg.end_step.map_or(n, |e| n.min(e + w));
+            let first = seg.start_step.map_or(0, |s| (s + 1).saturating_sub(w));
+            let _ = self.state(sys, data, integ, r, ReferenceSource::Forward(j), last);
+            let _ = self.state(sys, data, integ, r, ReferenceSource::Backward(j), first);
         }
     }
 
@@ -264,7 +281,15 @@ mod tests {
         let x = Vector2::new(0.0, -1.0);
         let data = &mut ball.create_data();
         let x_plus = ball.reset(data, BallMode::Falling, BallMode::Rising, 0.605, &x, &nalgebra::Vector1::zeros());
-        r.events[60].push(crate::integrator::Event { t: 0.605, tau: 0.005, x_minus: x, x_plus, from: BallMode::Falling, to: BallMode::Rising, at_start: false });
+        r.events[60].push(crate::integrator::Event {
+            t: 0.605,
+            tau: 0.005,
+            x_minus: x,
+            x_plus,
+            from: BallMode::Falling,
+            to: BallMode::Rising,
+            at_start: false,
+        });
         r.recount_transitions();
         (ball, r)
     }
@@ -284,5 +309,28 @@ mod tests {
         // Still falling 30 ms after the reference's impact lags: forward extension; 300 ms after: the knot.
         assert_eq!(ext.source(ExtensionRule::ByModeWithin { window_ms: 50 }, &r, 63, BallMode::Falling, 0), ReferenceSource::Forward(0));
         assert_eq!(ext.source(ExtensionRule::ByModeWithin { window_ms: 50 }, &r, 90, BallMode::Falling, 0), ReferenceSource::Knot);
+    }
+
+    #[test]
+    fn a_windowed_fill_matches_the_full_one_inside_its_window_and_holds_the_boundary_outside() {
+        let (ball, r) = one_bounce();
+        let integ = IntegratorSettings::default();
+        let mut full = Extensions::new(4, 100);
+        let mut windowed = Extensions::with_window(4, 100, 5);
+        assert!(full.rebuild(&r) && windowed.rebuild(&r));
+        full.fill(&ball, &mut ball.create_data(), &integ, &r);
+        windowed.fill(&ball, &mut ball.create_data(), &integ, &r);
+        // Forward extension of the falling segment (end step 60): knots 61..=65 computed.
+        for k in 61..=65 {
+            assert_eq!(windowed.cached_state(&r, ReferenceSource::Forward(0), k), full.cached_state(&r, ReferenceSource::Forward(0), k), "knot {k}");
+        }
+        let end = windowed.segments[0].x_end;
+        assert_eq!(windowed.cached_state(&r, ReferenceSource::Forward(0), 80), end);
+        assert_ne!(full.cached_state(&r, ReferenceSource::Forward(0), 80), end, "the full fill flows on");
+        // Backward extension of the rising segment (start step 60): knots 56..=60 computed.
+        for k in 56..=60 {
+            assert_eq!(windowed.cached_state(&r, ReferenceSource::Backward(1), k), full.cached_state(&r, ReferenceSource::Backward(1), k), "knot {k}");
+        }
+        assert_eq!(windowed.cached_state(&r, ReferenceSource::Backward(1), 30), windowed.segments[1].x_start);
     }
 }
