@@ -131,7 +131,13 @@ fn sweep_main(table: Table, a: SweepArgs) {
     if !a.no_plots && !rows.is_empty() {
         let plots = out.join("plots");
         let r = match table {
-            Table::Table2 => experiments::plots::table2_plots(&rows, &plots),
+            Table::Table2 => {
+                let nominal = std::fs::read_to_string(&reference).map_err(|e| e.to_string()).and_then(|t| experiments::trace::nominal_lateral(&t));
+                if let Err(e) = &nominal {
+                    eprintln!("[experiments] no nominal curve in the plots: {e}");
+                }
+                experiments::plots::table2_plots(&rows, nominal.as_deref().ok(), &plots)
+            }
             Table::Table3 => experiments::plots::table3_plots(&rows, &plots),
         };
         match r {

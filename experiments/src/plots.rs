@@ -104,8 +104,9 @@ fn panel(
 }
 
 /// Table II plots: one page per push speed, one panel per push time (lateral position from the
-/// start against time, one curve per controller). Returns the files written.
-pub fn table2_plots(rows: &[&TrialRow], out: &Path) -> PlotResult<Vec<PathBuf>> {
+/// start against time, one curve per controller, and the unpushed gait reference's as
+/// "nominal" as in the paper's figures). Returns the files written.
+pub fn table2_plots(rows: &[&TrialRow], nominal: Option<&[(f64, f64)]>, out: &Path) -> PlotResult<Vec<PathBuf>> {
     std::fs::create_dir_all(out)?;
     let mut speeds: Vec<f64> = rows.iter().filter_map(|r| r.spec.push_mps).collect();
     speeds.sort_by(f64::total_cmp);
@@ -122,6 +123,9 @@ pub fn table2_plots(rows: &[&TrialRow], out: &Path) -> PlotResult<Vec<PathBuf>> 
         let root = root.titled(&format!("Lateral push {} m/s (world +y): base lateral position, grey circle = fell", speed(v)), ("sans-serif", 20))?;
         for (area, t) in root.split_evenly((times.len().max(1), 1)).iter().zip(&times) {
             let mut series = Vec::new();
+            if let Some(n) = nominal {
+                series.push(Series { label: "nominal (gait reference, no push)".into(), colour: BLACK, points: n.to_vec(), fell_at: None });
+            }
             let mut trials: Vec<&&TrialRow> = rows.iter().filter(|r| r.spec.push_mps == Some(v) && r.spec.push_at_s == Some(*t)).collect();
             trials.sort_by_key(|r| (r.spec.controller, r.spec.seed));
             for r in trials {

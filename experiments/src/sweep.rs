@@ -183,7 +183,7 @@ fn say(pb: &ProgressBar, msg: String) {
 fn trial_line(r: &TrialRow) -> String {
     let s = &r.spec;
     let what = match (s.push_mps, s.push_at_s, s.block_at_s) {
-        (Some(v), Some(t), _) => format!("push {v} m/s at {t} s"),
+        (Some(v), Some(t), _) => format!("push {} m/s at {t} s", crate::tables::speed(v)),
         (_, _, Some(b)) => format!("block {} ms at {b} s", s.block_ms.unwrap_or_default()),
         _ => String::new(),
     };

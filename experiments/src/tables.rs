@@ -204,6 +204,7 @@ fn status(trials: usize, planned: usize) -> String {
     match trials {
         0 => "not run".into(),
         n if n < planned => format!("{n}/{planned} trials"),
+        1 => "1 trial".into(),
         n => format!("{n} trials"),
     }
 }

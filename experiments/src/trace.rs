@@ -67,6 +67,23 @@ pub fn read_trace(path: &Path) -> Result<Vec<Sample>, String> {
         .collect()
 }
 
+/// The nominal (unpushed) lateral base position of the gait reference: (robot time, y − y₀) per
+/// knot, robot time = reference time + [`crate::push_times::GAIT_CLOCK_OFFSET_S`].
+pub fn nominal_lateral(reference_json: &str) -> Result<Vec<(f64, f64)>, String> {
+    #[derive(serde::Deserialize)]
+    struct Knot {
+        t: f64,
+        q: Vec<f64>,
+    }
+    #[derive(serde::Deserialize)]
+    struct Reference {
+        knots: Vec<Knot>,
+    }
+    let r: Reference = serde_json::from_str(reference_json).map_err(|e| format!("gait reference: {e}"))?;
+    let y0 = r.knots.first().and_then(|k| k.q.get(1).copied()).ok_or("gait reference: no knots")?;
+    Ok(r.knots.iter().filter_map(|k| k.q.get(1).map(|y| (k.t + crate::push_times::GAIT_CLOCK_OFFSET_S, y - y0))).collect())
+}
+
 /// Exports `dir/run.mcap` with `record export` and keeps `dir/trace.csv`.
 pub fn export_trace(bin_dir: &Path, dir: &Path) -> Result<(), String> {
     let mcap = dir.join("run.mcap");
@@ -111,5 +128,8 @@ mod tests {
         assert_eq!(read_trace(&dir.join("trace.csv")).unwrap(), s);
         std::fs::remove_dir_all(&dir).unwrap();
         assert!(parse_ground_truth("robot_time_s,px\n", 1).unwrap_err().contains("py"));
+        let nominal = nominal_lateral(r#"{"knots": [{"t": 0.0, "q": [0.0, 0.5, 0.3]}, {"t": 0.01, "q": [0.0, 0.52, 0.3]}]}"#).unwrap();
+        assert_eq!(nominal.len(), 2);
+        assert!((nominal[1].0 - 0.011).abs() < 1e-12 && (nominal[1].1 - 0.02).abs() < 1e-12, "{nominal:?}");
     }
 }
