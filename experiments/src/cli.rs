@@ -112,6 +112,9 @@ pub struct ReportArgs {
     /// The report (its plots are copied into plots/ beside it).
     #[arg(long, default_value = "experiments/RESULTS.md")]
     pub out: PathBuf,
+    /// Markdown file with notes on these runs, put after the introduction.
+    #[arg(long)]
+    pub notes: Option<PathBuf>,
 }
 
 /// `experiments push-times`.

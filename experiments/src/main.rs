@@ -164,7 +164,8 @@ fn report_main(r: ReportArgs) {
     if let Some(parent) = r.out.parent().filter(|p| !p.as_os_str().is_empty()) {
         std::fs::create_dir_all(parent).unwrap_or_else(|e| fail(&e.to_string()));
     }
-    experiments::report::write_report(&dirs, &r.out).unwrap_or_else(|e| fail(&e));
+    let notes = r.notes.as_ref().map(|p| std::fs::read_to_string(p).unwrap_or_else(|e| fail(&format!("{}: {e}", p.display()))));
+    experiments::report::write_report(&dirs, notes.as_deref(), &r.out).unwrap_or_else(|e| fail(&e));
     println!("wrote {}", r.out.display());
 }
 

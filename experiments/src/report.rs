@@ -97,12 +97,17 @@ fn copy_plots(from: &Path, to: &Path) -> Vec<PathBuf> {
     out
 }
 
+fn opt3(x: Option<f64>) -> String {
+    x.map(|v| format!("{v:.3}")).unwrap_or_else(|| "—".into())
+}
+
 fn rel(path: &Path, base: &Path) -> String {
     path.strip_prefix(base).map(|p| p.display().to_string()).unwrap_or_else(|_| path.display().to_string())
 }
 
-/// The report's Markdown; copies the plots next to `out`.
-pub fn write_report(dirs: &[SweepDir], out: &Path) -> Result<String, String> {
+/// The report's Markdown, with `notes` (hand-written Markdown about these runs, e.g. what the
+/// simulator lacked at their commit) after the introduction; copies the plots next to `out`.
+pub fn write_report(dirs: &[SweepDir], notes: Option<&str>, out: &Path) -> Result<String, String> {
     let base = out.parent().map(Path::to_path_buf).unwrap_or_default();
     let mut md = String::from(
         "# Tables II and III, reproduced with the real processes\n\n\
@@ -111,6 +116,11 @@ pub fn write_report(dirs: &[SweepDir], out: &Path) -> Result<String, String> {
          the planner process, tracker and recorder over iceoryx2. Paper numbers (Kong et al. 2023, Tables II and III) in parentheses. How the \
          trials are defined: [README.md](README.md).\n\n",
     );
+    if let Some(n) = notes {
+        md += "## Notes on these runs\n\n";
+        md += n.trim();
+        md += "\n\n";
+    }
     for table in [Table::Table2, Table::Table3] {
         let in_table: Vec<&SweepDir> = dirs.iter().filter(|d| d.rows.iter().any(|r| r.spec.table == table)).collect();
         let rows: Vec<&TrialRow> = in_table.iter().flat_map(|d| d.rows.iter()).filter(|r| r.spec.table == table).collect();
@@ -144,7 +154,7 @@ pub fn write_report(dirs: &[SweepDir], out: &Path) -> Result<String, String> {
                         pushes.iter().map(|v| speed(*v)).collect::<Vec<_>>().join(", "),
                         times.iter().map(|t| t.to_string()).collect::<Vec<_>>().join(", ")
                     );
-                    md += "| controller | push [m/s] | at [s] | fell | max lateral dev. [m] | contact changes after the push | forward speed, last half [m/s] |\n|---|---|---|---|---|---|---|\n";
+                    md += "| controller | push [m/s] | at [s] | fell | max lateral dev. [m] | contact changes after the push | forward speed, last half [m/s] | max tilt [rad] | min base height [m] | upright at the end |\n|---|---|---|---|---|---|---|---|---|---|\n";
                     let mut sorted = group.clone();
                     sorted.sort_by(|a, b| {
                         (a.spec.controller, a.spec.push_mps.map(f64::to_bits), a.spec.push_at_s.map(f64::to_bits)).cmp(&(
@@ -155,14 +165,17 @@ pub fn write_report(dirs: &[SweepDir], out: &Path) -> Result<String, String> {
                     });
                     for r in sorted {
                         md += &format!(
-                            "| {} | {} | {} | {} | {:.3} | {} | {:.3} |\n",
+                            "| {} | {} | {} | {} | {:.3} | {} | {:.3} | {} | {} | {} |\n",
                             r.spec.controller.paper_name(),
                             r.spec.push_mps.map(speed).unwrap_or_default(),
                             r.spec.push_at_s.unwrap_or_default(),
                             if r.result.fell { "**yes**" } else { "no" },
                             r.result.max_lateral_dev_m,
                             r.result.contact_changes_after_push,
-                            r.result.mean_forward_speed_mps
+                            r.result.mean_forward_speed_mps,
+                            opt3(r.result.max_tilt_rad),
+                            opt3(r.result.min_trunk_height_m),
+                            r.result.upright_at_end.map(|b| if b { "yes" } else { "no" }).unwrap_or("—")
                         );
                     }
                 }
@@ -175,20 +188,23 @@ pub fn write_report(dirs: &[SweepDir], out: &Path) -> Result<String, String> {
                         r0.spec.block_at_s.unwrap_or_default(),
                         crate::tables::WALKS_ON_MPS
                     );
-                    md += "| controller | seed | class | fell | body hit ground | first body contact [s] | forward speed, last half [m/s] |\n|---|---|---|---|---|---|---|\n";
+                    md += "| controller | seed | class | fell | body hit ground | first body contact [s] | forward speed, last half [m/s] | max tilt [rad] | min base height [m] | upright at the end |\n|---|---|---|---|---|---|---|---|---|---|\n";
                     let mut sorted = group.clone();
                     sorted.sort_by_key(|r| (r.spec.controller, r.spec.seed));
                     for r in sorted {
-                        let class = crate::tables::BlockClass::of(r.result.fell, r.result.body_hit_ground, r.result.mean_forward_speed_mps);
+                        let class = crate::tables::BlockClass::of(&r.result);
                         md += &format!(
-                            "| {} | {} | {:?} | {} | {} | {} | {:.3} |\n",
+                            "| {} | {} | {:?} | {} | {} | {} | {:.3} | {} | {} | {} |\n",
                             r.spec.controller.paper_name(),
                             r.spec.seed,
                             class,
                             r.result.fell,
                             r.result.body_hit_ground.map(|b| b.to_string()).unwrap_or_else(|| "not reported".into()),
                             r.result.first_body_contact_s.map(|t| format!("{t:.3}")).unwrap_or_else(|| "—".into()),
-                            r.result.mean_forward_speed_mps
+                            r.result.mean_forward_speed_mps,
+                            opt3(r.result.max_tilt_rad),
+                            opt3(r.result.min_trunk_height_m),
+                            r.result.upright_at_end.map(|b| if b { "yes" } else { "no" }).unwrap_or("—")
                         );
                     }
                 }
@@ -213,4 +229,51 @@ pub fn write_report(dirs: &[SweepDir], out: &Path) -> Result<String, String> {
     }
     std::fs::write(out, &md).map_err(|e| format!("{}: {e}", out.display()))?;
     Ok(md)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::store::tests::row;
+    use crate::trial::tests::push;
+
+    #[test]
+    fn the_report_has_both_tables_their_sweeps_and_plots_and_says_what_was_not_run() {
+        let base = std::env::temp_dir().join(format!("exp_report_{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&base);
+        let sweep = base.join("out/table2");
+        std::fs::create_dir_all(sweep.join("plots")).unwrap();
+        std::fs::write(sweep.join("plots/lateral_1p5.svg"), "<svg/>").unwrap();
+        let mut store = Store::open(&sweep.join("trials.jsonl")).unwrap();
+        store.append(row(&push(Controller::ConvexMpc, 1.5, 0.601), false, 0.4)).unwrap();
+        store.append(row(&push(Controller::ConvexMpc, 1.5, 0.801), true, 1.2)).unwrap();
+        let record = SweepRecord {
+            table: "table2".into(),
+            command: "experiments table2 --controllers convex_mpc".into(),
+            commit: "abc123".into(),
+            started_utc: "2026-12-21 23:00:00".into(),
+            machine: "test machine".into(),
+            clock: "lock-step".into(),
+            jobs: 4,
+            trials_run: 2,
+            trials_skipped: 0,
+            trials_failed: 0,
+            wall_s: 300.0,
+            trial_wall_mean_s: Some(140.0),
+        };
+        provenance::append(&sweep.join("sweeps.jsonl"), &record).unwrap();
+        let out = base.join("doc/RESULTS.md");
+        std::fs::create_dir_all(out.parent().unwrap()).unwrap();
+        let md = write_report(&[SweepDir::read(&sweep).unwrap()], Some("The simulator had no trunk collision."), &out).unwrap();
+        assert_eq!(std::fs::read_to_string(&out).unwrap(), md);
+        assert!(md.contains("## Notes on these runs\n\nThe simulator had no trunk collision."), "{md}");
+        assert!(md.contains("| Convex MPC | 50% (50%) | 0.800 m (1.032 m) | 2 trials |"), "{md}");
+        assert!(md.contains("| HiLQR MPC | — (88%) | — (0.512 m) | not run |"), "{md}");
+        assert!(md.contains("`experiments table2 --controllers convex_mpc` — 2026-12-21 23:00:00 UTC, commit `abc123`"), "{md}");
+        assert!(md.contains("[lateral_1p5.svg](plots/table2/lateral_1p5.svg)") && base.join("doc/plots/table2/lateral_1p5.svg").is_file(), "{md}");
+        assert!(md.contains("## Table III — motor block while walking\n\nNot run yet."), "{md}");
+        assert!(md.contains("HiLQR MPC: **not yet run**"), "{md}");
+        assert!(SweepDir::read(&base.join("nosuch")).is_err());
+        std::fs::remove_dir_all(&base).unwrap();
+    }
 }

@@ -34,7 +34,14 @@ fn parse(text: &str) -> (Vec<TrialRow>, bool, usize, usize) {
     let mut bad = 0;
     for line in text[..complete_len].lines().filter(|l| !l.trim().is_empty()) {
         match serde_json::from_str::<TrialRow>(line) {
-            Ok(r) => rows.push(r),
+            Ok(mut r) => {
+                // The stored launch summary is the source of truth: a row written by an older
+                // version of this crate gets the fields it did not read yet.
+                if let Ok(fresh) = crate::trial::TrialResult::from_launch_summary(&r.launch) {
+                    r.result = fresh;
+                }
+                rows.push(r)
+            }
             Err(_) => bad += 1,
         }
     }
@@ -158,6 +165,9 @@ pub(crate) mod tests {
                 steady_from_s: Some(5.001),
                 body_hit_ground: None,
                 first_body_contact_s: None,
+                upright_at_end: Some(!fell),
+                max_tilt_rad: Some(if fell { 1.0 } else { 0.3 }),
+                min_trunk_height_m: Some(0.25),
                 outcome: "scenario_end".into(),
                 ok: true,
             },
@@ -196,6 +206,26 @@ pub(crate) mod tests {
         let s = Store::open(&path).unwrap();
         assert_eq!((s.truncated, s.unreadable, s.rows().count()), (0, 0, 3));
         assert_eq!(s.finished(&c).unwrap().result.max_lateral_dev_m, 0.3);
+        std::fs::remove_dir_all(&d).unwrap();
+    }
+
+    #[test]
+    fn rows_are_read_again_from_their_launch_summary() {
+        let d = tmp("refresh");
+        let path = d.join("trials.jsonl");
+        let spec = push(Controller::InstantQp, 1.0, 0.601);
+        let mut r = row(&spec, true, 0.8);
+        r.launch = serde_json::json!({"outcome": "scenario_end", "ok": true, "fell": true, "max_lateral_dev_m": 0.8, "mean_forward_speed_mps": 0.2,
+            "scenario_success": true, "summaries": {"sim_bridge": {"max_tilt_rad": 3.1, "min_trunk_height_m": -0.2}}});
+        // As an older version wrote it: without the fields read since.
+        let mut old = serde_json::to_value(&r).unwrap();
+        for k in ["upright_at_end", "max_tilt_rad", "min_trunk_height_m"] {
+            old["result"].as_object_mut().unwrap().remove(k);
+        }
+        std::fs::write(&path, format!("{old}\n")).unwrap();
+        let s = Store::open(&path).unwrap();
+        let got = &s.finished(&spec).unwrap().result;
+        assert_eq!((got.upright_at_end, got.max_tilt_rad, got.min_trunk_height_m), (Some(true), Some(3.1), Some(-0.2)));
         std::fs::remove_dir_all(&d).unwrap();
     }
 

@@ -297,7 +297,7 @@ pub fn json_summary(
                 "wall_s": r.wall_s, "dir": r.dir,
             });
             if table == Table::Table3 {
-                v["class"] = serde_json::to_value(BlockClass::of(r.result.fell, r.result.body_hit_ground, r.result.mean_forward_speed_mps)).unwrap_or_default();
+                v["class"] = serde_json::to_value(BlockClass::of(&r.result)).unwrap_or_default();
             }
             v
         })

@@ -6,16 +6,19 @@
 //!   included, as the paper's 3.7 m for Instant QP implies) of the max lateral deviation.
 //! - **Table III** classes: **Success** = not fallen, the body never touched the ground, and it
 //!   walks on; **Hit Ground** = the body touched the ground and it walks on; **Uncontrolled** =
-//!   it does not walk on, or it fell without a body contact and walked on (the brief's "fell").
-//!   *Walks on* = the bridge's `mean_forward_speed_mps` (over the last half of the run, its
-//!   default window: 5-10 s of a 10 s run, well after a block at 1 s) above half the gait's
-//!   0.2 m/s. When the bridge does not report `body_hit_ground`, a trial that walked on is
-//!   **unknown** (counted apart, never guessed): with `fell` alone a body contact cannot be told
-//!   from a tilt over the limit.
+//!   it does not walk on, it toppled (|roll| or |pitch| over the fall limit, 0.8 rad, at any
+//!   time), or it fell without a body contact. *Walks on* = upright at the scenario's end (the
+//!   bridge's `success`) and the bridge's `mean_forward_speed_mps` (over the last half of the
+//!   run, its default window: 5-10 s of a 10 s run, well after a block at 1 s) above half the
+//!   gait's 0.2 m/s. The topple and upright checks are there because a simulator without trunk
+//!   collision lets a robot that rolled over come back through the floor with its legs still
+//!   trotting, at full forward speed. When the bridge does not report `body_hit_ground`, a trial
+//!   that walked on without toppling is **unknown** (counted apart, never guessed): with `fell`
+//!   alone a body contact cannot be told from a base below 0.15 m.
 
 use serde::Serialize;
 
-use crate::trial::{Controller, TrialRow};
+use crate::trial::{Controller, TrialResult, TrialRow};
 
 /// The gait's forward speed, m/s (`baselines/config/walk.toml`).
 pub const GAIT_SPEED_MPS: f64 = 0.2;
@@ -69,11 +72,14 @@ pub enum BlockClass {
 
 impl BlockClass {
     /// The class of a finished motor-block trial (see the module docs).
-    pub fn of(fell: bool, body_hit_ground: Option<bool>, forward_speed_mps: f64) -> Self {
-        if !(forward_speed_mps > WALKS_ON_MPS) {
+    pub fn of(r: &TrialResult) -> Self {
+        let walks_on = r.mean_forward_speed_mps > WALKS_ON_MPS && r.upright_at_end != Some(false);
+        let toppled = r.max_tilt_rad.is_some_and(|t| t > robot::fall::FALL_TILT_RAD);
+        if !walks_on || toppled {
             return BlockClass::Uncontrolled;
         }
-        match body_hit_ground {
+        let fell = r.fell;
+        match r.body_hit_ground {
             None => BlockClass::Unknown,
             Some(true) => BlockClass::HitGround,
             Some(false) if fell => BlockClass::Uncontrolled,
@@ -163,11 +169,7 @@ pub fn table3_cells(rows: &[&TrialRow], controllers: &[Controller], planned: usi
     controllers
         .iter()
         .map(|&c| {
-            let classes: Vec<BlockClass> = rows
-                .iter()
-                .filter(|r| r.spec.controller == c)
-                .map(|r| BlockClass::of(r.result.fell, r.result.body_hit_ground, r.result.mean_forward_speed_mps))
-                .collect();
+            let classes: Vec<BlockClass> = rows.iter().filter(|r| r.spec.controller == c).map(|r| BlockClass::of(&r.result)).collect();
             let n = |k: BlockClass| classes.iter().filter(|&&x| x == k).count();
             Table3Cell {
                 controller: c,
@@ -297,16 +299,27 @@ mod tests {
 
     #[test]
     fn motor_block_classes_follow_the_paper_and_never_guess_body_contact() {
-        assert_eq!(BlockClass::of(false, Some(false), 0.19), BlockClass::Success);
-        assert_eq!(BlockClass::of(true, Some(true), 0.15), BlockClass::HitGround);
-        assert_eq!(BlockClass::of(false, Some(true), 0.15), BlockClass::HitGround);
-        assert_eq!(BlockClass::of(true, Some(true), 0.05), BlockClass::Uncontrolled, "did not walk on");
-        assert_eq!(BlockClass::of(false, Some(false), 0.1), BlockClass::Uncontrolled, "half the gait speed is not above half");
-        assert_eq!(BlockClass::of(true, Some(false), 0.2), BlockClass::Uncontrolled, "fell without touching: not a success");
-        assert_eq!(BlockClass::of(false, Some(false), f64::NAN), BlockClass::Uncontrolled);
-        assert_eq!(BlockClass::of(false, None, 0.2), BlockClass::Unknown);
-        assert_eq!(BlockClass::of(true, None, 0.2), BlockClass::Unknown);
-        assert_eq!(BlockClass::of(true, None, 0.0), BlockClass::Uncontrolled, "not walking on is known without the flag");
+        let base = row(&push(Controller::InstantQp, 0.0, 0.0), false, 0.05).result;
+        let of =
+            |fell: bool, hit: Option<bool>, fwd: f64| BlockClass::of(&TrialResult { fell, body_hit_ground: hit, mean_forward_speed_mps: fwd, ..base.clone() });
+        assert_eq!(of(false, Some(false), 0.19), BlockClass::Success);
+        assert_eq!(of(true, Some(true), 0.15), BlockClass::HitGround);
+        assert_eq!(of(false, Some(true), 0.15), BlockClass::HitGround);
+        assert_eq!(of(true, Some(true), 0.05), BlockClass::Uncontrolled, "did not walk on");
+        assert_eq!(of(false, Some(false), 0.1), BlockClass::Uncontrolled, "half the gait speed is not above half");
+        assert_eq!(of(true, Some(false), 0.2), BlockClass::Uncontrolled, "fell without touching: not a success");
+        assert_eq!(of(false, Some(false), f64::NAN), BlockClass::Uncontrolled);
+        assert_eq!(of(false, None, 0.2), BlockClass::Unknown);
+        assert_eq!(of(true, None, 0.2), BlockClass::Unknown);
+        assert_eq!(of(true, None, 0.0), BlockClass::Uncontrolled, "not walking on is known without the flag");
+        // Rolled over (and, without trunk collision, back through the floor), trotting on: not controlled.
+        let rolled = TrialResult { fell: true, body_hit_ground: Some(true), mean_forward_speed_mps: 0.2, max_tilt_rad: Some(3.1), ..base.clone() };
+        assert_eq!(BlockClass::of(&rolled), BlockClass::Uncontrolled);
+        assert_eq!(BlockClass::of(&TrialResult { body_hit_ground: None, ..rolled.clone() }), BlockClass::Uncontrolled);
+        // Lying at the end with the legs still paddling forward is no walking on either.
+        let lying = TrialResult { upright_at_end: Some(false), max_tilt_rad: Some(0.5), ..rolled };
+        assert_eq!(BlockClass::of(&lying), BlockClass::Uncontrolled);
+        assert_eq!(BlockClass::of(&TrialResult { upright_at_end: Some(true), ..lying }), BlockClass::HitGround);
     }
 
     fn block(c: Controller, seed: u64) -> TrialSpec {
@@ -341,6 +354,7 @@ mod tests {
         let mut rows: Vec<TrialRow> = (0..5).map(|s| row(&block(Controller::InstantQp, s), false, 0.05)).collect();
         rows[0].result.body_hit_ground = Some(true);
         rows[0].result.fell = true;
+        rows[0].result.max_tilt_rad = Some(0.4);
         rows[1].result.mean_forward_speed_mps = 0.0;
         for r in &mut rows[2..] {
             r.result.body_hit_ground = Some(false);

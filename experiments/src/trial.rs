@@ -195,6 +195,15 @@ pub struct TrialResult {
     pub body_hit_ground: Option<bool>,
     /// Robot time of the first trunk contact, s (None: none, or not reported).
     pub first_body_contact_s: Option<f64>,
+    /// Not fallen at the scenario's end (the bridge's `success`; None: not reported).
+    #[serde(default)]
+    pub upright_at_end: Option<bool>,
+    /// Largest |roll| or |pitch| of the run, rad (the bridge's `max_tilt_rad`).
+    #[serde(default)]
+    pub max_tilt_rad: Option<f64>,
+    /// Lowest base height of the run, m (the bridge's `min_trunk_height_m`).
+    #[serde(default)]
+    pub min_trunk_height_m: Option<f64>,
     /// The launcher's outcome (`scenario_end` for a complete run).
     pub outcome: String,
     /// The launcher's `ok` (complete and no process failed).
@@ -218,6 +227,9 @@ impl TrialResult {
             steady_from_s: s["steady_from_s"].as_f64(),
             body_hit_ground: s["body_hit_ground"].as_bool(),
             first_body_contact_s: s["first_body_contact_s"].as_f64(),
+            upright_at_end: s["scenario_success"].as_bool(),
+            max_tilt_rad: s["summaries"]["sim_bridge"]["max_tilt_rad"].as_f64(),
+            min_trunk_height_m: s["summaries"]["sim_bridge"]["min_trunk_height_m"].as_f64(),
             outcome,
             ok: s["ok"].as_bool().unwrap_or(false),
         })
@@ -374,6 +386,11 @@ pub(crate) mod tests {
             "contact_changes_after_push": 12, "mean_forward_speed_mps": 0.19, "steady_from_s": 5.001, "body_hit_ground": null});
         let r = TrialResult::from_launch_summary(&s).unwrap();
         assert_eq!((r.fell, r.contact_changes_after_push, r.body_hit_ground), (false, 12, None));
+        assert_eq!((r.upright_at_end, r.max_tilt_rad), (None, None));
+        s["scenario_success"] = false.into();
+        s["summaries"] = serde_json::json!({"sim_bridge": {"max_tilt_rad": 3.1, "min_trunk_height_m": -0.2}});
+        let r = TrialResult::from_launch_summary(&s).unwrap();
+        assert_eq!((r.upright_at_end, r.max_tilt_rad, r.min_trunk_height_m), (Some(false), Some(3.1), Some(-0.2)));
         s["body_hit_ground"] = true.into();
         s["first_body_contact_s"] = 1.2.into();
         let r = TrialResult::from_launch_summary(&s).unwrap();
