@@ -45,6 +45,10 @@ pub struct ProblemSettings {
     pub extension: ExtensionRule,
     /// Step sizes of the parallel line search. Default 12 (the paper's).
     pub step_sizes: usize,
+    /// When in 1..`step_sizes`: the line search's first batch rolls out only this many of
+    /// the largest step sizes (with α = 0 and the target), the rest only if none is accepted
+    /// (`hilqr::solver::LineSearchSettings::first_batch`). 0 (default): all at once, as IV-B.
+    pub first_batch: usize,
     /// Iteration cap. Default 30.
     pub max_iterations: usize,
     /// Converged when |δJ| ≤ this. Default 1e-3.
@@ -65,6 +69,7 @@ impl Default for ProblemSettings {
             step_linearization: StepLinearization::Exact,
             extension: ExtensionRule::ByModeWithin { window_ms: 50 },
             step_sizes: 12,
+            first_batch: 0,
             max_iterations: 30,
             convergence_tol: 1e-3,
             weights: A1Weights::default(),
@@ -88,6 +93,7 @@ impl ProblemSettings {
             ..SolverSettings::default()
         };
         s.line_search.mode = LineSearchMode::Parallel;
+        s.line_search.first_batch = self.first_batch;
         s.integrator.method = StepMethod::Exact;
         s
     }

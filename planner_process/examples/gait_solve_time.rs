@@ -23,16 +23,12 @@ fn main() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../gait_reference/refs/trot_0p2.json");
     let gait = planner_process::gait::load(&path, 0.01).expect("gait");
     let pool = Arc::new(rayon::ThreadPoolBuilder::new().num_threads(2).build().expect("pool"));
-    let variants: [(&str, usize, usize, usize, usize); 5] = [
-        ("h50 i4 s12 sub10", 50, 4, 12, 10),
-        ("h50 i2 s12 sub10", 50, 2, 12, 10),
-        ("h50 i4 s6 sub10", 50, 4, 6, 10),
-        ("h30 i4 s12 sub10", 30, 4, 12, 10),
-        ("h50 i4 s12 sub5", 50, 4, 12, 5),
-    ];
+    // (name, horizon, iterations, step sizes, first batch, substeps)
+    let variants: [(&str, usize, usize, usize, usize, usize); 4] =
+        [("h50 i4 s12", 50, 4, 12, 0, 10), ("h50 i4 s12 fb2", 50, 4, 12, 2, 10), ("h50 i2 s12 fb2", 50, 2, 12, 2, 10), ("h50 i4 s12 fb1", 50, 4, 12, 1, 10)];
     let mut rows = Vec::new();
-    for (name, horizon, iterations, steps, substeps) in variants {
-        let problem = ProblemSettings { horizon, max_iterations: iterations, step_sizes: steps, substeps, ..ProblemSettings::default() };
+    for (name, horizon, iterations, steps, first_batch, substeps) in variants {
+        let problem = ProblemSettings { horizon, max_iterations: iterations, step_sizes: steps, first_batch, substeps, ..ProblemSettings::default() };
         let built = Instant::now();
         let mut mpc = Mpc::gait(&a1, MpcSettings { problem, budget: None, settle_start: true }, &gait, Some(Arc::clone(&pool))).expect("mpc");
         let build_ms = built.elapsed().as_secs_f64() * 1e3;

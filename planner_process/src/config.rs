@@ -33,6 +33,9 @@ pub struct PlannerConfig {
     pub substeps: usize,
     /// Step sizes of the parallel line search. Default 12 (the paper's).
     pub step_sizes: usize,
+    /// Step sizes in the line search's first batch (`planner::ProblemSettings::first_batch`;
+    /// the rest only when none is accepted). Default 0: all at once (IV-B).
+    pub first_batch: usize,
     /// Iterations per solve in lock-step (where there is no budget). Default 4: about what
     /// the 0.25 s budget allows in real time on this machine (44-74 ms per iteration).
     pub lock_step_iterations: usize,
@@ -88,6 +91,7 @@ impl Default for PlannerConfig {
             knot_ms: p.dt * 1e3,
             substeps: p.substeps,
             step_sizes: p.step_sizes,
+            first_batch: p.first_batch,
             lock_step_iterations: 4,
             real_time_iterations: p.max_iterations,
             budget_ms: 250.0,
@@ -130,6 +134,7 @@ impl PlannerConfig {
             dt: self.knot_ms * 1e-3,
             substeps: self.substeps,
             step_sizes: self.step_sizes,
+            first_batch: self.first_batch,
             weights: self.weights,
             ..planner::ProblemSettings::default()
         };
