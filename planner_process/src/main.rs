@@ -86,6 +86,14 @@ struct Counters {
 fn run(prefix: &str, cfg: &PlannerConfig, clock: Clock, settings: planner::MpcSettings) -> Result<(), Box<dyn std::error::Error>> {
     let a1 = A1::a1()?;
     let pool = worker::thread_pool(cfg.threads, &cfg.cores)?;
+    // Ports first, then the target's gain schedule (about 1 s for a 10 s gait, more on a loaded
+    // machine): a lock-step simulation that starts meanwhile sends the state of its first gate
+    // once and then waits for a plan that answers it; a subscriber opened after the build would
+    // never see that state, and the stack would stall until the gate gives up.
+    let bus = Bus::new(prefix, "planner")?;
+    let mut est_sub = bus.subscriber::<EstimatedState>(8)?;
+    let mut plan_pub = bus.publisher::<Trajectory>()?;
+    let mut stats_pub = bus.publisher::<LoopStats>()?;
     let built = Instant::now();
     let publish_intermediate = clock == Clock::RealTime && cfg.publish_intermediate;
     let gait = match &cfg.gait_reference {
@@ -100,10 +108,6 @@ fn run(prefix: &str, cfg: &PlannerConfig, clock: Clock, settings: planner::MpcSe
     let build_ms = built.elapsed().as_secs_f64() * 1e3;
     info!(build_ms, horizon = settings.problem.horizon, clock = ?clock, "target gain schedule computed");
 
-    let bus = Bus::new(prefix, "planner")?;
-    let mut est_sub = bus.subscriber::<EstimatedState>(8)?;
-    let mut plan_pub = bus.publisher::<Trajectory>()?;
-    let mut stats_pub = bus.publisher::<LoopStats>()?;
     let sd = SystemdNotify::ready("planner: ports open, target ready");
     let beat = sd.heartbeat();
     info!(prefix, "planner running");
