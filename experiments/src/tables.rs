@@ -185,8 +185,9 @@ pub fn table3_cells(rows: &[&TrialRow], controllers: &[Controller], planned: usi
         .collect()
 }
 
+/// A rate as the paper prints it: whole percent, halves rounded up (7/8 → 88 %, 1/8 → 13 %).
 fn pct(x: Option<f64>) -> String {
-    x.map(|v| format!("{:.0}%", 100.0 * v)).unwrap_or_else(|| "—".into())
+    x.map(|v| format!("{}%", (100.0 * v).round())).unwrap_or_else(|| "—".into())
 }
 
 fn metres(x: Option<f64>) -> String {
@@ -347,6 +348,7 @@ mod tests {
         assert_eq!(lines[0], "| Controller | 1.0 m/s Succ. ours (paper) | 1.0 m/s Avg. max dev. ours (paper) | 1.5 m/s Succ. ours (paper) | 1.5 m/s Avg. max dev. ours (paper) | trials |");
         assert_eq!(lines[2], "| Convex MPC | 100% (88%) | 0.100 m | 50% (50%) | 0.600 m (1.032 m) | 1/8 trials, 2/8 trials |");
         assert_eq!(lines[3], "| Instant QP | — (50%) | — | 0% (25%) | 3.000 m (3.729 m) | not run, 1/8 trials |");
+        assert_eq!((pct(Some(7.0 / 8.0)), pct(Some(1.0 / 8.0)), pct(None)), ("88%".to_string(), "13%".to_string(), "—".to_string()));
     }
 
     #[test]
