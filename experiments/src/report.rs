@@ -183,7 +183,7 @@ pub fn write_report(dirs: &[SweepDir], notes: Option<&str>, out: &Path) -> Resul
                     md += &format_table3(&table3_cells(&group, &Controller::ALL, planned));
                     let r0 = group[0];
                     md += &format!(
-                        "\nAll torque commands blocked (zero torque, no PD) for {} ms at {} s robot time (the trot starts at 0.5 s). Walks on = forward speed over the last half of the run > {} m/s.\n\n",
+                        "\nAll torque commands blocked (zero torque, no PD) for {} ms at {} s robot time (the trot starts at 0.5 s). Walks on = upright at the end and forward speed over the last half of the run > {} m/s; a tilt over the fall limit (0.8 rad) at any time is Uncontrolled.\n\n",
                         r0.spec.block_ms.unwrap_or_default(),
                         r0.spec.block_at_s.unwrap_or_default(),
                         crate::tables::WALKS_ON_MPS
@@ -225,7 +225,7 @@ pub fn write_report(dirs: &[SweepDir], notes: Option<&str>, out: &Path) -> Resul
         md += "\n";
     }
     if !dirs.iter().flat_map(|d| d.rows.iter()).any(|r| r.spec.controller == Controller::Hilqr) {
-        md += "HiLQR MPC: **not yet run** (its walking stack `launch/stacks/hilqr_walk.toml` is not there yet).\n";
+        md += "HiLQR MPC: **not yet run** in these sweeps (`--controllers hilqr` runs it with `launch/stacks/hilqr_walk.toml`).\n";
     }
     std::fs::write(out, &md).map_err(|e| format!("{}: {e}", out.display()))?;
     Ok(md)

@@ -213,21 +213,27 @@ pub struct TrialResult {
 impl TrialResult {
     /// From the launcher's `--json` summary. A run that did not reach the scenario's end, or
     /// whose bridge reported no verdict, is no result (the trial is retried on resume).
+    ///
+    /// Each key is read where the stack's `[summary]` maps it (top level), else from the
+    /// bridge's own summary (`summaries.sim_bridge.<key>`): the stacks name some keys differently
+    /// (`hilqr_walk` has `contact_changes`) or not at all. A key neither has stays None (unknown).
     pub fn from_launch_summary(s: &serde_json::Value) -> Result<Self, String> {
         let outcome = s["outcome"].as_str().unwrap_or("?").to_string();
         if outcome != "scenario_end" {
             return Err(format!("the run ended with `{outcome}`, not at the scenario's end"));
         }
-        let num = |k: &str| s[k].as_f64().ok_or_else(|| format!("the summary has no `{k}`"));
+        let bridge = &s["summaries"]["sim_bridge"];
+        let key = |top: &str, own: &str| if s[top].is_null() { bridge[own].clone() } else { s[top].clone() };
+        let num = |k: &str| key(k, k).as_f64().ok_or_else(|| format!("the summary has no `{k}`"));
         Ok(Self {
-            fell: s["fell"].as_bool().ok_or("the summary has no `fell` (did sim_bridge report?)")?,
+            fell: key("fell", "fell").as_bool().ok_or("the summary has no `fell` (did sim_bridge report?)")?,
             max_lateral_dev_m: num("max_lateral_dev_m")?,
-            contact_changes_after_push: s["contact_changes_after_push"].as_u64().unwrap_or(0),
+            contact_changes_after_push: key("contact_changes_after_push", "contact_changes_after_push").as_u64().unwrap_or(0),
             mean_forward_speed_mps: num("mean_forward_speed_mps")?,
-            steady_from_s: s["steady_from_s"].as_f64(),
-            body_hit_ground: s["body_hit_ground"].as_bool(),
-            first_body_contact_s: s["first_body_contact_s"].as_f64(),
-            upright_at_end: s["scenario_success"].as_bool(),
+            steady_from_s: key("steady_from_s", "steady_from_s").as_f64(),
+            body_hit_ground: key("body_hit_ground", "body_hit_ground").as_bool(),
+            first_body_contact_s: key("first_body_contact_s", "first_body_contact_s").as_f64(),
+            upright_at_end: key("scenario_success", "success").as_bool(),
             max_tilt_rad: s["summaries"]["sim_bridge"]["max_tilt_rad"].as_f64(),
             min_trunk_height_m: s["summaries"]["sim_bridge"]["min_trunk_height_m"].as_f64(),
             outcome,
@@ -395,6 +401,12 @@ pub(crate) mod tests {
         s["first_body_contact_s"] = 1.2.into();
         let r = TrialResult::from_launch_summary(&s).unwrap();
         assert_eq!((r.body_hit_ground, r.first_body_contact_s), (Some(true), Some(1.2)));
+        // A stack that maps a key under another name, or not at all: the bridge's own summary.
+        let hilqr_like = serde_json::json!({"outcome": "scenario_end", "ok": true, "fell": false, "max_lateral_dev_m": 0.3,
+            "mean_forward_speed_mps": 0.2, "contact_changes": 40,
+            "summaries": {"sim_bridge": {"contact_changes_after_push": 40, "body_hit_ground": false, "success": true}}});
+        let r = TrialResult::from_launch_summary(&hilqr_like).unwrap();
+        assert_eq!((r.contact_changes_after_push, r.body_hit_ground, r.upright_at_end), (40, Some(false), Some(true)));
         s["outcome"] = "timeout".into();
         assert!(TrialResult::from_launch_summary(&s).unwrap_err().contains("timeout"));
         s["outcome"] = "scenario_end".into();
