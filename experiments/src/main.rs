@@ -77,6 +77,8 @@ fn sweep_main(table: Table, a: SweepArgs) {
     }
     let outcome = if !a.merge.is_empty() {
         let (added, conflicting) = store.merge(&a.merge).unwrap_or_else(|e| fail(&e));
+        let records = provenance::merge_beside(&a.merge, &out.join("sweeps.jsonl")).unwrap_or_else(|e| fail(&e));
+        eprintln!("[experiments] took {records} sweep record(s) from beside the merged files");
         eprintln!(
             "[experiments] merged {added} trial(s) into {}{}",
             out.join("trials.jsonl").display(),

@@ -93,6 +93,24 @@ pub fn read(path: &Path) -> Vec<SweepRecord> {
     std::fs::read_to_string(path).map(|t| t.lines().filter_map(|l| serde_json::from_str(l).ok()).collect()).unwrap_or_default()
 }
 
+/// Appends to `into` the records of the `sweeps.jsonl` beside each of `trial_files` that `into`
+/// does not have yet (a merged sweep keeps where its shards came from). Returns how many.
+pub fn merge_beside(trial_files: &[std::path::PathBuf], into: &Path) -> Result<usize, String> {
+    let mut have = read(into);
+    let mut added = 0;
+    for f in trial_files {
+        let Some(dir) = f.parent() else { continue };
+        for r in read(&dir.join("sweeps.jsonl")) {
+            if !have.contains(&r) {
+                append(into, &r)?;
+                have.push(r);
+                added += 1;
+            }
+        }
+    }
+    Ok(added)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -102,5 +120,35 @@ mod tests {
         assert_eq!(utc(0), "1970-01-01 00:00:00");
         assert_eq!(utc(951_782_400), "2000-02-29 00:00:00");
         assert_eq!(utc(1_798_243_199), "2026-12-25 23:59:59");
+    }
+
+    #[test]
+    fn merging_keeps_each_shards_sweep_record_once() {
+        let d = std::env::temp_dir().join(format!("exp_prov_{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        for s in ["a", "b", "m"] {
+            std::fs::create_dir_all(d.join(s)).unwrap();
+        }
+        let rec = |cmd: &str| SweepRecord {
+            table: "table2".into(),
+            command: cmd.into(),
+            commit: "c".into(),
+            started_utc: "t".into(),
+            machine: "m".into(),
+            clock: "lock-step".into(),
+            jobs: 2,
+            trials_run: 16,
+            trials_skipped: 0,
+            trials_failed: 0,
+            wall_s: 1.0,
+            trial_wall_mean_s: None,
+        };
+        append(&d.join("a/sweeps.jsonl"), &rec("--shard 1/2")).unwrap();
+        append(&d.join("b/sweeps.jsonl"), &rec("--shard 2/2")).unwrap();
+        let files = [d.join("a/trials.jsonl"), d.join("b/trials.jsonl")];
+        assert_eq!(merge_beside(&files, &d.join("m/sweeps.jsonl")).unwrap(), 2);
+        assert_eq!(merge_beside(&files, &d.join("m/sweeps.jsonl")).unwrap(), 0);
+        assert_eq!(read(&d.join("m/sweeps.jsonl")).iter().map(|r| r.command.as_str()).collect::<Vec<_>>(), ["--shard 1/2", "--shard 2/2"]);
+        std::fs::remove_dir_all(&d).unwrap();
     }
 }
