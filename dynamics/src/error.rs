@@ -69,6 +69,9 @@ pub enum DynamicsError {
     /// A touchdown was asked for a foot already in the stance set, or a liftoff for one not in it.
     #[error("foot {0} cannot make this transition from the given stance set")]
     BadTransition(usize),
+    /// A body index beyond the model's bodies.
+    #[error("body {0} is not a body of the model")]
+    BadBody(usize),
 }
 
 /// Checks a length.

@@ -25,6 +25,8 @@
 //! - Feet are spheres: foot `i` is SDK leg `i`; positions, velocities and Jacobians are of the
 //!   sphere centre in world axes ("LOCAL_WORLD_ALIGNED"); foot height = centre z − radius.
 //!   A [`StanceSet`] is a bitmask over feet (bit i = SDK leg i = `robot::Leg::mask_bit`).
+//! - Besides the feet, [`Model::a1_collision_points`] gives the spheres a falling A1 lands on
+//!   (trunk box corners, hips, thigh shoulders, knees; [`CollisionPoint`]), for a simulator.
 //! - Spatial vectors are ordered (linear, angular); [`spatial::Motion`], [`spatial::Force`] and
 //!   [`spatial::Inertia`] are distinct types.
 //! - Every algorithm is generic over [`Scalar`] (`f64`, or num-dual's `Dual64` for exact
@@ -35,6 +37,7 @@
 //! |---|---|
 //! | [`forward_kinematics`], [`forward_kinematics_acceleration`] | `kinematics.{local, world, velocity, acceleration}` |
 //! | [`foot_positions`], [`foot_jacobians`], [`foot_velocities`], [`foot_kinematics`], [`foot_heights`] | `feet.{position, velocity, jacobian, drift}` |
+//! | [`point_jacobian`], [`point_jacobian_columns`] (any point fixed to a body, e.g. a [`CollisionPoint`]) | caller's matrix / callback |
 //! | [`foot_kinematics_in_base`] (estimator leg FK) | `feet.{position_in_base, velocity_in_base, jacobian_in_base}` |
 //! | [`rnea`], [`rnea_with_forces`], [`nonlinear_effects`], [`gravity_torques`] | `rnea.{tau, nle, gravity}` |
 //! | [`foot_forces_to_wrenches`] (world foot forces → `fext`) | caller's slice |
@@ -120,6 +123,7 @@ pub use algorithm::feet::{
 };
 pub use algorithm::impact::{impact_map, ImpactSolution};
 pub use algorithm::kinematics::{forward_kinematics, forward_kinematics_acceleration};
+pub use algorithm::points::{point_jacobian, point_jacobian_columns};
 pub use algorithm::rnea::{gravity_torques, nonlinear_effects, rnea, rnea_with_forces};
 pub use algorithm::stand::{stand_configuration, stand_torques};
 pub use algorithm::terms::all_terms;
@@ -127,5 +131,5 @@ pub use chart::{difference_state, integrate_state, integrate_state_jacobians, Sd
 pub use configuration::{difference, integrate, neutral};
 pub use data::Data;
 pub use error::{DynamicsError, ModelError};
-pub use model::{Foot, Model, ModelOptions, MotorMap};
+pub use model::{CollisionKind, CollisionPoint, Foot, Model, ModelOptions, MotorMap};
 pub use scalar::Scalar;

@@ -12,7 +12,9 @@
 //! at x_k, and the mean contact force over knot interval k (k < knots); plus the contact events
 //! (touchdown/liftoff of a foot, with the substep and the states x⁻ before and x⁺ after it),
 //! which the backward pass needs for its saltation matrices. States are in the `dynamics`
-//! layout (joints in model order; [`SimState::joint_positions`] gives SDK order).
+//! layout (joints in model order; [`SimState::joint_positions`] gives SDK order). The rollouts
+//! step the same [`Simulator`] as the plant, body collision points included: a rollout that falls
+//! lands on its trunk and knees as the plant would.
 //!
 //! For the HiLQR line search (`hilqr::rollout::BatchRollout`), an adapter uses one
 //! [`RolloutWorkspace`] as each slot's workspace: its `rollout` calls [`RolloutWorkspace::run`]
@@ -25,7 +27,7 @@ use std::sync::Arc;
 use dynamics::Model;
 use nalgebra::{SVector, Vector3};
 use rayon::prelude::*;
-use robot::{NUM_LEGS, NQ, NV};
+use robot::{NQ, NUM_LEGS, NV};
 
 use crate::command::MotorCommand;
 use crate::params::SimParams;
@@ -267,9 +269,9 @@ impl RolloutWorkspace {
     }
 
     /// Rolls out `policy` from `start` (`rollout` is passed to the policy as its index). The
-    /// start state's `contact_mask` and `impulse` (the contact warm start) are used as given: a
-    /// state from a step or [`Simulator::stand_state`] has them; for a state from an estimator
-    /// set the mask with [`Simulator::touching_mask`]. Allocates nothing.
+    /// start state's `contact_mask`, `impulse` and `body_impulse` (the contact warm start) are
+    /// used as given: a state from a step or [`Simulator::stand_state`] has them; for a state
+    /// from an estimator set the mask with [`Simulator::touching_mask`]. Allocates nothing.
     pub fn run<P: FnMut(&PolicyInput<'_>, &mut MotorCommand)>(&mut self, rollout: usize, start: &SimState, policy: &mut P) -> Result<&Rollout, SimError> {
         if !start.is_valid() {
             return Err(SimError::InvalidState("start state has wrong sizes or non-finite entries"));

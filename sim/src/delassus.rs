@@ -1,4 +1,4 @@
-//! The Delassus matrix `G = J M̃⁻¹ Jᵀ` of the active feet from the tree-sparse factor
+//! The Delassus matrix `G = J M̃⁻¹ Jᵀ` of the active contact points from the tree-sparse factor
 //! `M̃ = Lᵀ D L` that `dynamics::cholesky` leaves in `data.crba.ltdl`.
 //!
 //! **Stop-gap, to move into `dynamics`.** `dynamics` has exactly this as its crate-private
@@ -10,15 +10,18 @@
 //! public `Model::parent` (same rule as `dynamics/src/model/urdf.rs`) and does the sparse
 //! solves itself; `tests/delassus.rs` checks it against `dynamics::delassus` and a dense M⁻¹.
 //!
-//! With Y = J L⁻¹ (row r: solve Lᵀ yᵀ = J_rᵀ, which keeps the sparsity of foot r's support),
-//! G = Y D⁻¹ Yᵀ; two rows share only the dofs common to both supports (the base, or the whole
-//! leg for rows of one foot).
+//! With Y = J L⁻¹ (row r: solve Lᵀ yᵀ = J_rᵀ, which keeps the sparsity of point r's support: the
+//! support is closed under the factor's parents), G = Y D⁻¹ Yᵀ; two rows share only the dofs
+//! common to both supports, the common prefix of the two ascending lists: the base for points on
+//! different legs or on the trunk, the leg's joints down to the higher of the two bodies for two
+//! points of one leg (a knee and its foot share base, hip and thigh).
 
 use dynamics::Model;
 use nalgebra::{DMatrix, SMatrix};
 use robot::{NUM_LEGS, NV};
 
-use crate::contact::MAX_ROWS;
+use crate::contact::body::BodyPoints;
+use crate::contact::{MAX_CONTACTS, MAX_ROWS};
 
 const NONE: usize = usize::MAX;
 
@@ -27,17 +30,18 @@ const NONE: usize = usize::MAX;
 pub struct DelassusBuilder {
     /// Parent dof of each dof in the factor's tree (`NONE` for the root).
     dof_parent: [usize; NV],
-    /// Support (ascending velocity indices) of each foot, and its length.
-    support: [[usize; NV]; NUM_LEGS],
-    support_len: [usize; NUM_LEGS],
+    /// Support (ascending velocity indices) of each contact point (feet, then body points),
+    /// and its length.
+    support: [[usize; NV]; MAX_CONTACTS],
+    support_len: [usize; MAX_CONTACTS],
     /// Rows of Y = J L⁻¹ for the active rows.
     y: SMatrix<f64, MAX_ROWS, NV>,
     d_inv: [f64; NV],
 }
 
 impl DelassusBuilder {
-    /// For `model` (nv = 18, four feet).
-    pub fn new(model: &Model) -> Self {
+    /// For `model` (nv = 18, four feet) and its body points.
+    pub fn new(model: &Model, body: &BodyPoints) -> Self {
         let mut dof_parent = [NONE; NV];
         for (i, p) in dof_parent.iter_mut().enumerate() {
             *p = match i {
@@ -53,30 +57,25 @@ impl DelassusBuilder {
                 }
             };
         }
-        let mut support = [[0; NV]; NUM_LEGS];
-        let mut support_len = [0; NUM_LEGS];
-        for (f, foot) in model.feet.iter().enumerate().take(NUM_LEGS) {
-            support_len[f] = foot.support.len();
-            support[f][..foot.support.len()].copy_from_slice(&foot.support);
+        let mut support = [[0; NV]; MAX_CONTACTS];
+        let mut support_len = [0; MAX_CONTACTS];
+        for c in 0..MAX_CONTACTS {
+            let s: &[usize] = if c < NUM_LEGS { &model.feet[c].support } else { body.support(c - NUM_LEGS) };
+            support_len[c] = s.len();
+            support[c][..s.len()].copy_from_slice(s);
         }
         Self { dof_parent, support, support_len, y: SMatrix::zeros(), d_inv: [0.0; NV] }
     }
 
-    /// Builds G (both triangles of the top-left `3·count` block) for the active feet
-    /// `foot[..count]` whose Jacobian rows (slot-major, 3 per foot, nv columns) are in
-    /// `jacobian`, using the factor `ltdl` of M̃.
-    pub fn build(
-        &mut self,
-        ltdl: &DMatrix<f64>,
-        jacobian: &SMatrix<f64, MAX_ROWS, NV>,
-        foot: &[usize],
-        delassus: &mut SMatrix<f64, MAX_ROWS, MAX_ROWS>,
-    ) {
+    /// Builds G (both triangles of the top-left `3·count` block) for the active contact points
+    /// `point[..count]` (feet `0..4`, body point `b` as `4 + b`) whose Jacobian rows (slot-major,
+    /// 3 per point, nv columns) are in `jacobian`, using the factor `ltdl` of M̃.
+    pub fn build(&mut self, ltdl: &DMatrix<f64>, jacobian: &SMatrix<f64, MAX_ROWS, NV>, point: &[usize], delassus: &mut SMatrix<f64, MAX_ROWS, MAX_ROWS>) {
         for j in 0..NV {
             self.d_inv[j] = 1.0 / ltdl[(j, j)];
         }
         let mut x = [0.0; NV];
-        for (s, &f) in foot.iter().enumerate() {
+        for (s, &f) in point.iter().enumerate() {
             let sup = &self.support[f][..self.support_len[f]];
             for a in 0..3 {
                 let r = 3 * s + a;
@@ -98,8 +97,8 @@ impl DelassusBuilder {
                 }
             }
         }
-        for (s, &fs) in foot.iter().enumerate() {
-            for (t, &ft) in foot.iter().enumerate().take(s + 1) {
+        for (s, &fs) in point.iter().enumerate() {
+            for (t, &ft) in point.iter().enumerate().take(s + 1) {
                 let ss = &self.support[fs][..self.support_len[fs]];
                 let st = &self.support[ft][..self.support_len[ft]];
                 for a in 0..3 {

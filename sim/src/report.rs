@@ -3,6 +3,7 @@
 use nalgebra::Vector3;
 use robot::{NUM_LEGS, NUM_MOTORS};
 
+use crate::contact::body::NUM_BODY_POINTS;
 use crate::contact::SolveInfo;
 
 /// A step that was rolled back (the quarantine): q and v kept their previous values.
@@ -14,7 +15,9 @@ pub enum StepFault {
     Dynamics(dynamics::DynamicsError),
 }
 
-/// Outputs of one step. Per-foot arrays are in SDK leg order, per-motor arrays in SDK motor order.
+/// Outputs of one step. Per-foot arrays are in SDK leg order, per-motor arrays in SDK motor order,
+/// per-body-point arrays in the order of [`crate::contact::body`] (trunk corners, hips, thigh
+/// shoulders, knees; [`crate::contact::body::index`]).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct StepReport {
     /// Feet whose normal force exceeded `contact.force-threshold` (bit i = SDK leg i).
@@ -25,7 +28,15 @@ pub struct StepReport {
     pub foot_position: [Vector3<f64>; NUM_LEGS],
     /// Gap between each foot's lowest point and the ground at the start of the step, m.
     pub gap: [f64; NUM_LEGS],
-    /// Deepest penetration at the start of the step (max(0, −gap)), m.
+    /// Body points whose normal force exceeded `contact.force-threshold` (bit i = body point i):
+    /// the trunk, a hip, a thigh or a knee touches the ground.
+    pub body_contact_mask: u32,
+    /// Mean contact force on each body point over the step, world frame, N (impulse / dt).
+    pub body_contact_force: [Vector3<f64>; NUM_BODY_POINTS],
+    /// Gap between each body point's lowest point and the ground at the start of the step, m.
+    pub body_gap: [f64; NUM_BODY_POINTS],
+    /// Deepest penetration of any contact point, foot or body, at the start of the step
+    /// (max(0, −gap)), m.
     pub max_penetration: f64,
     /// Torque each motor applied over the step, N·m.
     pub applied_torque: [f64; NUM_MOTORS],

@@ -12,18 +12,20 @@
 //! (peak 33.5 N·m, driving torque falling to zero at the no-load speed) is re-solved with its
 //! torque fixed at the envelope (explicit, D = 0).
 //!
-//! Pipeline per step: CRBA, RNEA bias and foot Jacobians from `dynamics`; motor prediction; then
-//! per saturation pass: factor M + D, free velocity, contact problem (Delassus from the sparse
-//! factor, [`crate::delassus`]), contact solve, v⁺. Finally q⁺ and the quarantine check: a non-finite or runaway
-//! state is rolled back and reported, never stored.
+//! Pipeline per step: CRBA, RNEA bias and foot Jacobians from `dynamics`, body-point gaps;
+//! motor prediction; then per saturation pass: factor M + D, free velocity, contact problem (the
+//! feet and the body points below the margin, [`crate::contact`]; Delassus from the sparse
+//! factor, [`crate::delassus`]), contact solve, v⁺. Finally q⁺ and the quarantine check: a
+//! non-finite or runaway state is rolled back and reported, never stored.
 
 use std::sync::Arc;
 
-use dynamics::{cholesky, crba, foot_jacobians, integrate, mass_solve_in_place, nonlinear_effects, Data, Model, MotorMap};
+use dynamics::{cholesky, crba, foot_jacobians, integrate, mass_solve_in_place, nonlinear_effects, point_jacobian_columns, Data, Model, MotorMap};
 use nalgebra::{DVector, SMatrix, SVector, Vector3};
-use robot::{NUM_LEGS, NUM_MOTORS, NQ, NV};
+use robot::{NQ, NUM_LEGS, NUM_MOTORS, NV};
 
 use crate::command::MotorCommand;
+use crate::contact::body::{BodyPoints, NUM_BODY_POINTS};
 use crate::contact::pgs::PgsSolver;
 use crate::contact::{ContactProblem, SolveInfo, MAX_ROWS};
 use crate::delassus::DelassusBuilder;
@@ -65,6 +67,10 @@ pub struct Simulator {
     q_next: DVector<f64>,
     step_vector: DVector<f64>,
     column: DVector<f64>,
+    /// Collision points besides the feet (trunk, hips, thighs, knees).
+    body: BodyPoints,
+    /// Whether the body points collide (off only to show what a feet-only contact does).
+    body_collision: bool,
     /// Active Jacobian rows (slot-major).
     jacobian: SMatrix<f64, MAX_ROWS, NV>,
     delassus: DelassusBuilder,
@@ -79,14 +85,10 @@ impl Simulator {
     pub fn new(model: Arc<Model>, params: SimParams) -> Result<Self, SimError> {
         params.validate()?;
         if model.nq != NQ || model.nv != NV || model.nfeet() != NUM_LEGS {
-            return Err(SimError::UnsupportedModel(format!(
-                "nq {} nv {} feet {} (need {NQ}, {NV}, {NUM_LEGS})",
-                model.nq,
-                model.nv,
-                model.nfeet()
-            )));
+            return Err(SimError::UnsupportedModel(format!("nq {} nv {} feet {} (need {NQ}, {NV}, {NUM_LEGS})", model.nq, model.nv, model.nfeet())));
         }
         let map = MotorMap::new(&model).map_err(|e| SimError::UnsupportedModel(e.to_string()))?;
+        let body = BodyPoints::new(&model).map_err(SimError::UnsupportedModel)?;
         let data = Data::new(&model);
         let z = || DVector::zeros(NV);
         Ok(Self {
@@ -102,7 +104,9 @@ impl Simulator {
             step_vector: z(),
             column: z(),
             jacobian: SMatrix::zeros(),
-            delassus: DelassusBuilder::new(&model),
+            delassus: DelassusBuilder::new(&model, &body),
+            body,
+            body_collision: true,
             problem: ContactProblem::default(),
             lambda: SVector::zeros(),
             solver: PgsSolver::default(),
@@ -145,6 +149,23 @@ impl Simulator {
         Ok(())
     }
 
+    /// Turns the body points' collision (trunk, hips, thighs, knees) on (the default) or off.
+    /// Off, only the feet touch the ground and a fallen robot sinks through it — the simulator
+    /// before body shapes, kept so that a test can show what its body contact prevents.
+    pub fn set_body_collision(&mut self, on: bool) {
+        self.body_collision = on;
+    }
+
+    /// Whether the body points collide.
+    pub fn body_collision(&self) -> bool {
+        self.body_collision
+    }
+
+    /// The body points (kinds, bodies, supports).
+    pub fn body_points(&self) -> &BodyPoints {
+        &self.body
+    }
+
     /// The permutation between SDK motor order and the model's joint order.
     pub fn motor_map(&self) -> &MotorMap {
         &self.map
@@ -168,6 +189,15 @@ impl Simulator {
     pub fn foot_positions(&mut self, state: &SimState) -> Result<[Vector3<f64>; NUM_LEGS], SimError> {
         let p = dynamics::foot_positions(&self.model, &mut self.data, &state.q)?;
         Ok(std::array::from_fn(|i| p[i]))
+    }
+
+    /// Gap of each body point's lowest point to the ground at `state`, m (order of
+    /// [`crate::contact::body`]), for states not produced by a step.
+    pub fn body_gaps(&mut self, state: &SimState) -> Result<[f64; NUM_BODY_POINTS], SimError> {
+        dynamics::forward_kinematics(&self.model, &mut self.data, &state.q)?;
+        let mut gaps = [0.0; NUM_BODY_POINTS];
+        self.body.place(&self.data, self.params.contact.ground_height, &mut gaps);
+        Ok(gaps)
     }
 
     /// Feet whose gap is below `contact.touch-gap` at `state` (for states not produced by a step).
@@ -208,25 +238,36 @@ impl Simulator {
         if self.report.fault.is_some() {
             // Quarantine: keep the last valid (q, v); drop the warm start.
             state.impulse = [Vector3::zeros(); NUM_LEGS];
+            state.body_impulse = [Vector3::zeros(); NUM_BODY_POINTS];
             self.report.contact_mask = state.contact_mask;
             return Ok(&self.report);
         }
         state.q.copy_from(&self.q_next);
         state.v.copy_from(&self.v_next);
         let dt = self.params.dt;
+        let threshold = self.params.contact.force_threshold;
         let mut mask = 0u8;
-        let mut impulse = [Vector3::zeros(); NUM_LEGS];
+        let mut body_mask = 0u32;
+        state.impulse = [Vector3::zeros(); NUM_LEGS];
+        state.body_impulse = [Vector3::zeros(); NUM_BODY_POINTS];
         for s in 0..self.problem.count {
-            let f = self.problem.foot[s];
-            impulse[f] = Vector3::new(self.lambda[3 * s], self.lambda[3 * s + 1], self.lambda[3 * s + 2]);
-            self.report.contact_force[f] = impulse[f] / dt;
-            if impulse[f].z / dt > self.params.contact.force_threshold {
-                mask |= 1 << f;
+            let c = self.problem.point[s];
+            let impulse = Vector3::new(self.lambda[3 * s], self.lambda[3 * s + 1], self.lambda[3 * s + 2]);
+            let loaded = impulse.z / dt > threshold;
+            if c < NUM_LEGS {
+                state.impulse[c] = impulse;
+                self.report.contact_force[c] = impulse / dt;
+                mask |= u8::from(loaded) << c;
+            } else {
+                let b = c - NUM_LEGS;
+                state.body_impulse[b] = impulse;
+                self.report.body_contact_force[b] = impulse / dt;
+                body_mask |= u32::from(loaded) << b;
             }
         }
-        state.impulse = impulse;
         state.contact_mask = mask;
         self.report.contact_mask = mask;
+        self.report.body_contact_mask = body_mask;
         Ok(&self.report)
     }
 
@@ -244,7 +285,7 @@ impl Simulator {
         }
         nonlinear_effects(&self.model, &mut self.data, q, v)?;
         foot_jacobians(&self.model, &mut self.data, q)?;
-        self.record_feet();
+        self.record_contact_points();
         let mut saturated = self.motors.predict(&self.params.motor, &self.map, dt, state, command);
         self.report.invalid_command_mask = self.motors.invalid;
         let passes = self.params.motor.saturation_passes;
@@ -269,11 +310,8 @@ impl Simulator {
         self.report.saturated_mask = saturated;
         for i in 0..NUM_MOTORS {
             let j = self.map.v_index(i);
-            self.report.applied_torque[i] = if saturated >> i & 1 == 1 {
-                self.motors.saturated_torque[i]
-            } else {
-                self.motors.end_of_step_torque(i, dt, v[j], self.v_next[j])
-            };
+            self.report.applied_torque[i] =
+                if saturated >> i & 1 == 1 { self.motors.saturated_torque[i] } else { self.motors.end_of_step_torque(i, dt, v[j], self.v_next[j]) };
         }
         for j in 0..NV {
             self.step_vector[j] = self.v_next[j] * dt;
@@ -281,7 +319,8 @@ impl Simulator {
         integrate(&self.model, q, &self.step_vector, &mut self.q_next)
     }
 
-    fn record_feet(&mut self) {
+    /// Gaps of the feet and the body points at the step's q (the placements of the foot pass).
+    fn record_contact_points(&mut self) {
         let ground = self.params.contact.ground_height;
         let mut deepest: f64 = 0.0;
         for f in 0..NUM_LEGS {
@@ -290,6 +329,10 @@ impl Simulator {
             self.report.foot_position[f] = p;
             self.report.gap[f] = gap;
             deepest = deepest.max(-gap);
+        }
+        self.body.place(&self.data, ground, &mut self.report.body_gap);
+        if self.body_collision {
+            deepest = self.report.body_gap.iter().fold(deepest, |d, &g| d.max(-g));
         }
         self.report.max_penetration = deepest;
     }
@@ -333,7 +376,8 @@ impl Simulator {
         Ok(())
     }
 
-    /// Selects the feet of the contact problem and builds J, M̃⁻¹Jᵀ and the Delassus matrix.
+    /// Selects the contact points of the problem (feet, then body points) and builds J and the
+    /// Delassus matrix.
     fn build_contacts(&mut self, _state: &SimState) -> Result<(), dynamics::DynamicsError> {
         let dt = self.params.dt;
         let c = self.params.contact;
@@ -352,7 +396,7 @@ impl Simulator {
                 continue;
             }
             let s = p.count;
-            p.foot[s] = f;
+            p.point[s] = f;
             p.normal_bias[s] = if gap >= 0.0 { gap / dt } else { c.baumgarte * gap / dt };
             for a in 0..3 {
                 p.u_free[3 * s + a] = u[a];
@@ -365,15 +409,62 @@ impl Simulator {
             }
             p.count += 1;
         }
+        if self.body_collision {
+            self.add_body_contacts();
+        }
+        let p = &mut self.problem;
         let count = p.count;
-        self.delassus.build(&self.data.crba.ltdl, &self.jacobian, &p.foot[..count], &mut p.delassus);
+        self.delassus.build(&self.data.crba.ltdl, &self.jacobian, &p.point[..count], &mut p.delassus);
         Ok(())
+    }
+
+    /// Appends the body points that pass the feet's gap rule. A point that cannot reach the
+    /// margin this step whatever its direction of motion is skipped before its Jacobian is built
+    /// ([`BodyPoints::far_from_ground`]), so a robot on its feet pays a few flops per point.
+    fn add_body_contacts(&mut self) {
+        let dt = self.params.dt;
+        let c = self.params.contact;
+        if self.body.all_far_from_ground(c.margin, dt, &self.v_free) {
+            return;
+        }
+        for b in 0..NUM_BODY_POINTS {
+            let gap = self.report.body_gap[b];
+            if self.body.far_from_ground(b, gap, c.margin, dt, &self.v_free) {
+                continue;
+            }
+            let s = self.problem.count;
+            for a in 0..3 {
+                for j in 0..NV {
+                    self.jacobian[(3 * s + a, j)] = 0.0;
+                }
+            }
+            let (jacobian, v_free) = (&mut self.jacobian, &self.v_free);
+            let mut u = Vector3::zeros();
+            let point = self.body.position(b, &self.data);
+            point_jacobian_columns(&self.model, &self.data, self.body.body(b), &point, |j, col| {
+                for a in 0..3 {
+                    jacobian[(3 * s + a, j)] = col[a];
+                }
+                u += col * v_free[j];
+            });
+            if gap + dt * u.z.min(0.0) >= c.margin {
+                continue;
+            }
+            let p = &mut self.problem;
+            p.point[s] = NUM_LEGS + b;
+            p.normal_bias[s] = if gap >= 0.0 { gap / dt } else { c.baumgarte * gap / dt };
+            for a in 0..3 {
+                p.u_free[3 * s + a] = u[a];
+            }
+            p.count += 1;
+        }
     }
 
     fn solve_contacts(&mut self, state: &SimState) -> SolveInfo {
         self.lambda.fill(0.0);
         for s in 0..self.problem.count {
-            let w = state.impulse[self.problem.foot[s]];
+            let c = self.problem.point[s];
+            let w = if c < NUM_LEGS { state.impulse[c] } else { state.body_impulse[c - NUM_LEGS] };
             for a in 0..3 {
                 self.lambda[3 * s + a] = w[a];
             }

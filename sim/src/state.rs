@@ -6,7 +6,9 @@
 //! simulation bit for bit.
 
 use nalgebra::{DVector, Vector3};
-use robot::{NUM_LEGS, NQ, NV};
+use robot::{NQ, NUM_LEGS, NV};
+
+use crate::contact::body::NUM_BODY_POINTS;
 
 /// State of the simulated A1 (Pinocchio layout, see the `dynamics` crate docs).
 #[derive(Debug, Clone, PartialEq)]
@@ -21,12 +23,15 @@ pub struct SimState {
     pub contact_mask: u8,
     /// Contact impulse on each foot in the last step, world frame, N·s (the solver's warm start).
     pub impulse: [Vector3<f64>; NUM_LEGS],
+    /// Contact impulse on each body point ([`crate::contact::body`]) in the last step, world
+    /// frame, N·s (their warm start: a robot lying on its trunk rests without creep, as on its feet).
+    pub body_impulse: [Vector3<f64>; NUM_BODY_POINTS],
 }
 
 impl SimState {
     /// A state at configuration `q` (len 19) at rest, nothing in contact yet.
     pub fn at_rest(q: DVector<f64>) -> Self {
-        Self { q, v: DVector::zeros(NV), tick: 0, contact_mask: 0, impulse: [Vector3::zeros(); NUM_LEGS] }
+        Self { q, v: DVector::zeros(NV), tick: 0, contact_mask: 0, impulse: [Vector3::zeros(); NUM_LEGS], body_impulse: [Vector3::zeros(); NUM_BODY_POINTS] }
     }
 
     /// Whether q and v have the A1's sizes and every entry is finite.
@@ -66,5 +71,6 @@ impl SimState {
         self.tick = other.tick;
         self.contact_mask = other.contact_mask;
         self.impulse = other.impulse;
+        self.body_impulse = other.body_impulse;
     }
 }

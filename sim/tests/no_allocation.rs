@@ -1,5 +1,6 @@
-//! Hot loops allocate nothing: a simulator step (contacts, saturation), a scenario tick (noise,
-//! delay line, events) and a sequential batch run, counted by a global allocator.
+//! Hot loops allocate nothing: a simulator step (contacts, saturation, a fall onto the body), a
+//! scenario tick (noise, delay line, events) and a sequential batch run, counted by a global
+//! allocator.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -44,7 +45,21 @@ fn steps_ticks_and_sequential_batches_allocate_nothing() {
     });
     assert_eq!(n, 0, "Simulator::step allocated");
 
-    let scenario = Scenario::from_toml("duration-s = 0.3\ninput-delay-s = 0.01\n[randomize]\n[[push]]\ntime-s = 0.1\nspeed-mps = 0.5\n[[motor-block]]\ntime-s = 0.2\nduration-s = 0.05\n").unwrap();
+    // Limp from the stand: the robot collapses onto its knees and trunk (body contacts).
+    let mut s = sim.stand_state(&robot::STAND_POSE, 0.0).unwrap();
+    let mut body_contact_steps = 0;
+    let n = allocations_in(|| {
+        for _ in 0..1000 {
+            body_contact_steps += usize::from(sim.step(&mut s, &MotorCommand::ZERO).unwrap().body_contact_mask != 0);
+        }
+    });
+    assert!(body_contact_steps > 100, "the collapse must reach the body: {body_contact_steps}");
+    assert_eq!(n, 0, "Simulator::step allocated in body contact");
+
+    let scenario = Scenario::from_toml(
+        "duration-s = 0.3\ninput-delay-s = 0.01\n[randomize]\n[[push]]\ntime-s = 0.1\nspeed-mps = 0.5\n[[motor-block]]\ntime-s = 0.2\nduration-s = 0.05\n",
+    )
+    .unwrap();
     let mut runner = ScenarioRunner::new(&dynamics::Model::a1().unwrap(), &scenario).unwrap();
     let n = allocations_in(|| {
         while runner.ended().is_none() {

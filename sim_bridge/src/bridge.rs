@@ -64,6 +64,8 @@ pub struct Bridge {
     event_count: usize,
     drive: DriveState,
     foot_radius: f64,
+    /// Body points (trunk, hips, thighs, knees) that carried load in any step of the last tick.
+    body_contact_mask: u32,
 }
 
 impl Bridge {
@@ -88,6 +90,7 @@ impl Bridge {
             event_count: 0,
             drive: DriveState::Damping,
             foot_radius: robot::FOOT_RADIUS,
+            body_contact_mask: 0,
         })
     }
 
@@ -145,6 +148,7 @@ impl Bridge {
         self.event_count = 0;
         let cmd = if damp { self.damping } else { self.command };
         let mut blocked = false;
+        self.body_contact_mask = 0;
         for _ in 0..self.steps_per_tick {
             let out = self.runner.tick(&cmd)?;
             blocked |= out.blocked;
@@ -155,6 +159,8 @@ impl Bridge {
                     self.event_count += 1;
                 }
             }
+            // Over every step of the tick: an impact shorter than a tick still counts.
+            self.body_contact_mask |= self.runner.last_report().body_contact_mask;
         }
         self.drive = if self.runner.ended().is_some() {
             DriveState::Ended
@@ -166,6 +172,12 @@ impl Bridge {
             DriveState::Commanded
         };
         Ok(())
+    }
+
+    /// Body points (bit i = `sim::contact::body` point i: trunk corners, hips, thigh shoulders,
+    /// knees) whose normal force exceeded the contact threshold in any step of the last tick.
+    pub fn body_contact_mask(&self) -> u32 {
+        self.body_contact_mask
     }
 
     /// Scenario events of the last tick with their robot times.
@@ -251,6 +263,26 @@ mod tests {
         assert!(b.offer(&bad, t0 + Duration::from_millis(30)).is_err());
         assert!(b.commands_stale(t0 + Duration::from_millis(51), timeout), "only valid commands count");
         assert_eq!((b.accepted(), b.rejected()), (1, 1));
+    }
+
+    #[test]
+    fn a_limp_robot_collapses_onto_its_body_and_the_tick_reports_it() {
+        let mut b = Bridge::new(&BridgeConfig::default(), &Scenario::default()).unwrap();
+        let mut limp = stand_cmd();
+        for m in limp.motors.iter_mut() {
+            (m.kp, m.kd) = (0.0, 0.0);
+        }
+        b.offer(&limp, Instant::now()).unwrap();
+        let mut first = None;
+        for k in 0..1500 {
+            b.tick(false).unwrap();
+            if first.is_none() && b.body_contact_mask() != 0 {
+                first = Some(k);
+            }
+        }
+        assert!(first.is_some(), "the collapse must land on the body");
+        assert_ne!(b.body_contact_mask(), 0, "and rest there");
+        assert!(b.state().q[2] > 0.0, "the base stays above the floor: {}", b.state().q[2]);
     }
 
     #[test]

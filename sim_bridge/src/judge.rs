@@ -3,6 +3,13 @@
 //!
 //! - **fell**: [`robot::fall`] — trunk height < 0.15 m, or |roll| or |pitch| > 0.8 rad, or any
 //!   trunk-ground contact (a corner of the trunk's collision box below the ground), at any tick;
+//! - **hit ground** (`body_hit_ground`, the paper's Table III column, scored apart from the
+//!   uncontrolled states of `fell`): after start-up, some body point of the simulator — a trunk
+//!   box corner, a hip, a thigh shoulder or a knee (`sim::contact::body`) — carried a normal
+//!   force above the simulator's contact threshold (`contact.force-threshold`) in some step;
+//!   `first_body_contact_s` is the robot time of the first such tick. Start-up lasts until the
+//!   first tick driven by a valid command: until then the joints are only damped and the robot
+//!   may sag onto its knees, as the real A1 does before its controller starts;
 //! - **lateral deviation**: base displacement perpendicular to the initial heading;
 //! - **foot slip**: horizontal travel of a foot while it is in contact (summed over the run, the
 //!   largest foot reported);
@@ -62,6 +69,10 @@ pub struct Verdict {
     pub lateral_drift_m: f64,
     /// Liftoffs plus touchdowns of the true feet after the first push (0 without a push).
     pub contact_changes_after_push: u64,
+    /// The trunk, a hip, a thigh or a knee touched the ground after start-up (module docs).
+    pub body_hit_ground: bool,
+    /// Robot time of the first such body contact, s (`None`: none).
+    pub first_body_contact_s: Option<f64>,
 }
 
 /// Accumulates the verdict tick by tick.
@@ -77,6 +88,8 @@ pub struct Judge {
     observed: u64,
     last: Option<(u64, f64)>,
     pushed: bool,
+    /// A tick was driven by a valid command (start-up is over).
+    started: bool,
     last_mask: Option<u8>,
     last_feet: [Option<Vector3<f64>>; NUM_LEGS],
     slip: [f64; NUM_LEGS],
@@ -103,6 +116,7 @@ impl Judge {
             observed: 0,
             last: None,
             pushed: false,
+            started: false,
             last_mask: None,
             last_feet: [None; NUM_LEGS],
             slip: [0.0; NUM_LEGS],
@@ -160,6 +174,17 @@ impl Judge {
             self.last_feet[i] = in_contact.then_some(*f);
         }
         v.max_foot_slip_m = self.slip.iter().cloned().fold(0.0, f64::max);
+    }
+
+    /// Observe the body points that touched the ground in the tick at robot time `t_ns` (`mask`:
+    /// bit i = `sim::contact::body` point i, loaded above the contact threshold in some step of
+    /// the tick) and whether a valid command drove that tick (the first one ends start-up).
+    pub fn observe_body_contact(&mut self, t_ns: u64, mask: u32, commanded: bool) {
+        self.started |= commanded;
+        if self.started && mask != 0 && !self.verdict.body_hit_ground {
+            self.verdict.body_hit_ground = true;
+            self.verdict.first_body_contact_s = Some(t_ns as f64 * 1e-9);
+        }
     }
 
     /// A LowState for robot time `t_ns` was published now.
@@ -306,6 +331,34 @@ mod tests {
             .flat_map(|(a, b)| [-1.0, 1.0].map(move |c| (rot * Vector3::new(a * 0.1335, b * 0.097, c * 0.057)).z + 0.16))
             .fold(f64::INFINITY, f64::min);
         assert!(lowest < 0.0, "{lowest}");
+    }
+
+    #[test]
+    fn body_contact_after_start_up_is_hit_ground_and_is_not_a_fall() {
+        let mut j = Judge::new();
+        let knees = 0b1111 << 16;
+        // Sagging onto the knees while damped before the controller starts: no hit.
+        j.observe_body_contact(0, knees, false);
+        j.observe(0, Vector3::new(0.0, 0.0, 0.28), &UnitQuaternion::identity(), &feet(), 0b1111);
+        for k in 1..5 {
+            j.observe_body_contact(k * MS, 0, true);
+            j.observe(k * MS, Vector3::new(0.0, 0.0, 0.28), &UnitQuaternion::identity(), &feet(), 0b1111);
+        }
+        let v = j.verdict();
+        assert!(!v.body_hit_ground && v.first_body_contact_s.is_none(), "{v:?}");
+        // A trunk corner touches at 5 ms and a knee at 6 ms (even if that tick is damped: once
+        // started, every tick counts), while the base stays high and level: hit ground, no fall.
+        j.observe_body_contact(5 * MS, 1 << 3, true);
+        j.observe_body_contact(6 * MS, 1 << 17, false);
+        j.observe(6 * MS, Vector3::new(0.0, 0.0, 0.28), &UnitQuaternion::identity(), &feet(), 0b1111);
+        let v = j.verdict();
+        assert!(v.body_hit_ground && !v.fell, "{v:?}");
+        assert_eq!(v.first_body_contact_s, Some(0.005));
+        // In the summary JSON as two keys of their own.
+        let json = serde_json::to_value(v).unwrap();
+        assert_eq!(json["body_hit_ground"], true);
+        assert_eq!(json["first_body_contact_s"], 0.005);
+        assert_eq!(serde_json::to_value(Judge::new().verdict()).unwrap()["first_body_contact_s"], serde_json::Value::Null);
     }
 
     #[test]

@@ -256,6 +256,7 @@ fn publish_tick(ports: &mut Ports, bridge: &mut Bridge, lp: &mut LoopState, damp
         lp.judge.event(&e);
     }
     lp.judge.observe(t, state.base_position(), &state.base_rotation(), &contact_points, state.contact_mask);
+    lp.judge.observe_body_contact(t, bridge.body_contact_mask(), bridge.drive() == DriveState::Commanded);
     ports.ground_truth.publish_with(|g| crate::convert::fill_ground_truth(&mut g.state, t, header.seq, state, &map, &feet, radius))?;
     let events: [Option<(u64, sim::scenario::FiredEvent)>; crate::bridge::MAX_TICK_EVENTS] = {
         let mut a = [None; crate::bridge::MAX_TICK_EVENTS];

@@ -7,7 +7,6 @@ use crate::data::Data;
 use crate::error::DynamicsError;
 use crate::model::Model;
 use crate::scalar::Scalar;
-use crate::spatial::skew;
 use nalgebra::{DVector, Vector3};
 
 /// Foot positions at `q` (len nq).
@@ -150,32 +149,21 @@ pub(crate) fn fill_velocities_and_drift<T: Scalar>(model: &Model<T>, data: &mut 
 
 /// Needs the world placements and `fill_positions`.
 pub(crate) fn fill_jacobians<T: Scalar>(model: &Model<T>, data: &mut Data<T>) {
-    let kin = &data.kinematics;
     let jac = &mut data.feet.jacobian;
     jac.fill(T::zero());
-    let base = &kin.world[0];
     for (i, f) in model.feet.iter().enumerate() {
-        let p = data.feet.position[i];
         let rows = 3 * i;
-        // Base linear velocity (base frame) moves every point with the base.
-        let ang = -(skew(&(p - base.translation)) * base.rotation);
-        for r in 0..3 {
-            for c in 0..3 {
-                jac[(rows + r, c)] = base.rotation[(r, c)];
-                jac[(rows + r, 3 + c)] = ang[(r, c)];
-            }
-        }
-        let mut k = f.body;
-        while k != 0 {
-            let w = &kin.world[k];
-            let axis = w.rotation * model.joint_axis[k];
-            let col = axis.cross(&(p - w.translation));
-            let iv = Model::<T>::v_index(k);
-            for r in 0..3 {
-                jac[(rows + r, iv)] = col[r];
-            }
-            k = model.parent[k];
-        }
+        super::points::columns(
+            model,
+            &data.kinematics,
+            f.body,
+            &data.feet.position[i],
+            |j, col| {
+                for r in 0..3 {
+                    jac[(rows + r, j)] = col[r];
+                }
+            },
+        );
     }
 }
 

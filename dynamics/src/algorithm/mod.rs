@@ -11,6 +11,7 @@ pub(crate) mod dense;
 pub mod feet;
 pub mod impact;
 pub mod kinematics;
+pub mod points;
 pub mod rnea;
 pub mod rnea_derivatives;
 pub mod stand;

@@ -10,9 +10,11 @@
 //!   v = [base linear velocity (base frame), base angular velocity (base frame), joint rates].
 
 mod a1;
+mod collision;
 mod urdf;
 
 pub use a1::{MotorMap, A1_URDF};
+pub use collision::{CollisionKind, CollisionPoint, A1_COLLISION_POINTS, A1_HIP_RADIUS, A1_KNEE_RADIUS, A1_THIGH_SHOULDER_RADIUS};
 pub use urdf::ModelOptions;
 
 use crate::scalar::Scalar;
@@ -103,6 +105,18 @@ impl<T: Scalar> Model<T> {
     #[inline(always)]
     pub fn q_index(k: usize) -> usize {
         6 + k
+    }
+
+    /// Velocity indices that move a point fixed to `body`: the base's 0..6, then the joints of
+    /// the chain from the root down to `body`, ascending (a child's index exceeds its parent's).
+    pub fn support(&self, body: usize) -> Vec<usize> {
+        let mut chain = vec![];
+        let mut k = body;
+        while k != 0 {
+            chain.push(Self::v_index(k));
+            k = self.parent[k];
+        }
+        (0..6).chain(chain.into_iter().rev()).collect()
     }
 
     /// Body index of the joint named `name`.

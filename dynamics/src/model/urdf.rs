@@ -123,14 +123,7 @@ impl Model<f64> {
             let frame = frames
                 .get(f.as_str())
                 .ok_or_else(|| ModelError::MissingFoot(f.clone()))?;
-            let mut support: Vec<usize> = (0..6).collect();
-            let mut k = frame.body;
-            let mut chain = vec![];
-            while k != 0 {
-                chain.push(Model::<f64>::v_index(k));
-                k = m.parent[k];
-            }
-            support.extend(chain.iter().rev());
+            let support = m.support(frame.body);
             m.feet.push(Foot {
                 name: f.clone(),
                 body: frame.body,

@@ -1,9 +1,9 @@
 //! Solver of a [`ContactProblem`]: exact stick solve, else projected block Gauss–Seidel.
 
-use super::{ContactProblem, SolveInfo, MAX_ROWS};
+use super::{ContactProblem, SolveInfo, MAX_CONTACTS, MAX_ROWS};
 use nalgebra::{Matrix2, SMatrix, SVector, Vector2};
 
-/// Scratch of the solver (a 12 × 12 factor), reused every step.
+/// Scratch of the solver (a factor of the largest problem), reused every step.
 #[derive(Debug, Clone)]
 pub struct PgsSolver {
     factor: SMatrix<f64, MAX_ROWS, MAX_ROWS>,
@@ -21,14 +21,8 @@ const ACCEPT_SLACK: f64 = 1e-12;
 
 impl PgsSolver {
     /// Solves `p` into `lambda` (impulses per slot, world frame, N·s). `lambda` holds the warm
-    /// start on entry (the previous step's impulses of the same feet, zero for new ones).
-    pub fn solve(
-        &mut self,
-        p: &ContactProblem,
-        lambda: &mut SVector<f64, MAX_ROWS>,
-        max_sweeps: usize,
-        tolerance: f64,
-    ) -> SolveInfo {
+    /// start on entry (the previous step's impulses of the same points, zero for new ones).
+    pub fn solve(&mut self, p: &ContactProblem, lambda: &mut SVector<f64, MAX_ROWS>, max_sweeps: usize, tolerance: f64) -> SolveInfo {
         if p.count == 0 {
             return SolveInfo { direct: true, sweeps: 0 };
         }
@@ -39,11 +33,11 @@ impl PgsSolver {
         SolveInfo { direct: false, sweeps }
     }
 
-    /// Exact solve with every previously loaded foot sticking and the others free. Accepted only
+    /// Exact solve with every previously loaded point sticking and the others free. Accepted only
     /// if it satisfies every constraint; then it is the solution of the complementarity problem
     /// (G is positive definite), with no Gauss–Seidel creep.
     fn try_stick(&mut self, p: &ContactProblem, lambda: &mut SVector<f64, MAX_ROWS>) -> bool {
-        let mut slots = [0usize; 4];
+        let mut slots = [0usize; MAX_CONTACTS];
         let mut m = 0;
         for s in 0..p.count {
             if lambda[3 * s + 2] > 0.0 {
@@ -55,19 +49,25 @@ impl PgsSolver {
             return false;
         }
         let k = 3 * m;
-        for a in 0..k {
-            let ra = 3 * slots[a / 3] + a % 3;
-            self.rhs[a] = -p.u_free[ra] - if a % 3 == 2 { p.normal_bias[slots[a / 3]] } else { 0.0 };
-            for b in 0..k {
-                let rb = 3 * slots[b / 3] + b % 3;
-                self.factor[(a, b)] = p.delassus[(ra, rb)];
+        // The sticking slots' rows and columns of G, 3 × 3 block by block (per element index
+        // arithmetic would cost more than the factorisation).
+        for (i, &si) in slots[..m].iter().enumerate() {
+            for a in 0..3 {
+                self.rhs[3 * i + a] = -p.u_free[3 * si + a] - if a == 2 { p.normal_bias[si] } else { 0.0 };
+            }
+            for (t, &st) in slots[..m].iter().enumerate() {
+                for b in 0..3 {
+                    for a in 0..3 {
+                        self.factor[(3 * i + a, 3 * t + b)] = p.delassus[(3 * si + a, 3 * st + b)];
+                    }
+                }
             }
         }
         if !cholesky_in_place(&mut self.factor, k) {
             return false;
         }
         cholesky_solve(&self.factor, k, self.rhs.as_mut_slice());
-        // Cone of the sticking feet.
+        // Cone of the sticking points.
         for (i, &s) in slots[..m].iter().enumerate() {
             let (lx, ly, lz) = (self.rhs[3 * i], self.rhs[3 * i + 1], self.rhs[3 * i + 2]);
             if lz < 0.0 || (lx * lx + ly * ly).sqrt() > p.friction * lz * (1.0 + ACCEPT_SLACK) {
@@ -75,7 +75,7 @@ impl PgsSolver {
             }
             let _ = s;
         }
-        // Gap constraint of the free feet.
+        // Gap constraint of the free points.
         for s in 0..p.count {
             if slots[..m].contains(&s) {
                 continue;
@@ -101,13 +101,13 @@ impl PgsSolver {
     }
 }
 
-/// Projected block Gauss–Seidel: per foot, the normal impulse (clamped at zero), then the
+/// Projected block Gauss–Seidel: per point, the normal impulse (clamped at zero), then the
 /// tangential pair by its 2 × 2 block, projected onto the disc of radius μ λ_z. Returns the sweeps.
 fn gauss_seidel(p: &ContactProblem, lambda: &mut SVector<f64, MAX_ROWS>, max_sweeps: usize, tolerance: f64) -> usize {
     let n = p.count;
     let k = 3 * n;
     let g = &p.delassus;
-    let mut tangent_inv = [Matrix2::<f64>::zeros(); 4];
+    let mut tangent_inv = [Matrix2::<f64>::zeros(); MAX_CONTACTS];
     for (s, t) in tangent_inv.iter_mut().enumerate().take(n) {
         let b = 3 * s;
         let m = Matrix2::new(g[(b, b)], g[(b, b + 1)], g[(b + 1, b)], g[(b + 1, b + 1)]);
