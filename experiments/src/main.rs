@@ -108,7 +108,11 @@ fn sweep_main(table: Table, a: SweepArgs) {
             a.clock,
             out.display()
         );
+        experiments::interrupt::install();
         let o = sweep::run(&mine, store, &paths, &out, jobs);
+        if experiments::interrupt::requested() {
+            eprintln!("[experiments] stopped: the trials that finished are stored; run the same command again to resume");
+        }
         let mean = (!o.trial_walls.is_empty()).then(|| o.trial_walls.iter().sum::<f64>() / o.trial_walls.len() as f64);
         let record = SweepRecord {
             table: table.name().into(),

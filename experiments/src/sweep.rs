@@ -222,6 +222,9 @@ pub fn run(planned: &[TrialSpec], mut store: Store, paths: &Paths, out: &Path, j
         .map(|_| {
             let (queue, tx, paths, out) = (queue.clone(), tx.clone(), paths.clone(), out.to_path_buf());
             std::thread::spawn(move || loop {
+                if crate::interrupt::requested() {
+                    break;
+                }
                 let Some(spec) = queue.lock().ok().and_then(|mut q| q.pop_front()) else { break };
                 let dir = out.join("trials").join(spec.dir_name());
                 let r = run_trial(&spec, &paths, &dir);
@@ -233,7 +236,8 @@ pub fn run(planned: &[TrialSpec], mut store: Store, paths: &Paths, out: &Path, j
         .collect();
     drop(tx);
     let (mut failed, mut walls) = (Vec::new(), Vec::new());
-    for (spec, r) in rx.iter().take(n) {
+    // Ends when every worker has stopped (all trials done, or a stop asked for).
+    for (spec, r) in rx.iter() {
         match r {
             Ok(row) => {
                 say(&pb, trial_line(&row));

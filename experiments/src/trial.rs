@@ -303,12 +303,24 @@ pub fn run_trial(spec: &TrialSpec, paths: &Paths, dir: &Path) -> Result<TrialRow
     let stdout = std::fs::File::create(dir.join("launch.stdout")).map_err(|e| e.to_string())?;
     let stderr = std::fs::File::create(dir.join("launch.log")).map_err(|e| e.to_string())?;
     let start = Instant::now();
-    let status = launch_command(spec, paths, dir, &scenario)
+    let mut child = launch_command(spec, paths, dir, &scenario)
         .stdin(Stdio::null())
         .stdout(stdout)
         .stderr(stderr)
-        .status()
+        .spawn()
         .map_err(|e| format!("cannot run {}: {e}", paths.bin_dir.join("launch").display()))?;
+    // Polled, so that a stop of the sweep reaches the stack (see `interrupt`).
+    let mut told = false;
+    let status = loop {
+        if let Some(s) = child.try_wait().map_err(|e| e.to_string())? {
+            break s;
+        }
+        if crate::interrupt::requested() && !told {
+            crate::interrupt::terminate(&child);
+            told = true;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    };
     let wall_s = start.elapsed().as_secs_f64();
     let out = std::fs::read_to_string(dir.join("launch.stdout")).unwrap_or_default();
     let summary: serde_json::Value = out
