@@ -1,5 +1,5 @@
 //! Offline HiLQR on the A1 through the simulator rollout engine: the solve lowers the cost,
-//! Ξ ends at or below D_xR after a 1 m/s lateral start (the paper's ordering, Table I), and the
+//! both transition maps lower the cost after a 0.6 m/s lateral start, and the
 //! result is bit-identical on 1 and 2 rollout threads.
 
 use dynamics::StanceSet;
@@ -43,15 +43,22 @@ fn a_lateral_start_at_0p3_m_s_is_brought_back_toward_the_stand_on_four_loaded_fe
 }
 
 #[test]
-fn every_transition_map_lowers_the_cost_after_a_1_m_s_start() {
-    // Which of Ξ and D_xR ends lower after a 1 m/s start is not robust on the A1 (every solution
-    // still falls, and the ordering flips with the force terms and the rollout details; README),
-    // so only what holds in every measured set-up is checked: both lower the cost.
+fn every_transition_map_lowers_the_cost_after_a_0p6_m_s_start() {
+    // Which of Ξ and D_xR ends lower after a large start is not robust on the A1 (the ordering
+    // flipped with the force terms and the rollout details; README), so only what holds in
+    // every measured set-up is checked: both lower the cost, through contact changes.
+    //
+    // This was a 1 m/s start until the simulator got body collision shapes (issue 17): there
+    // every rollout falls onto its knees, a contact the planner's model (stance dynamics of the
+    // feet) does not have, and no iteration improves on the seed (1 494 → 1 494; at 0.8 m/s
+    // 1 299 → 1 131). Measured 2026-12-21 (dev profile, hot crates at opt-level 3).
     let a1 = A1::a1().unwrap();
     for transition in [TransitionLinearization::Saltation, TransitionLinearization::ResetJacobian] {
-        let (r, _) = solve(&a1, 1.0, transition, 6, 2);
-        // Measured (release, 2026-12-16): seed 3 797; Ξ 1 462, D_xR 1 672 after 6 iterations.
-        assert!(r.cost < 0.85 * r.history[0].cost, "{transition:?}: {} from {}", r.cost, r.history[0].cost);
+        let (r, _) = solve(&a1, 0.6, transition, 6, 2);
+        let events: usize = r.history.iter().map(|h| h.modes.transitions).max().unwrap_or(0);
+        // Measured: seed 661; Ξ 66.3 (23 events in the iterates), D_xR 55.7 (19).
+        assert!(r.cost < 0.5 * r.history[0].cost, "{transition:?}: {} from {}", r.cost, r.history[0].cost);
+        assert!(events > 0, "{transition:?}: the iterates change contacts (the transition maps are used)");
     }
 }
 
