@@ -136,8 +136,11 @@ impl Recorder {
         let last = substep.saturating_sub(1);
         let (k, j) = (last / self.substeps, last % self.substeps);
         let first = confirmed.trailing_zeros() as usize;
-        let t = self.t0 + self.sub_before[first] as f64 * self.h;
         let tk = self.t0 + k as f64 * self.dt;
+        // The raw contact change can precede its knot by up to the debounce; the debounced mask
+        // (the mode) changes inside knot k, so the event is timed there (τ ∈ [0, Δ], as hilqr's
+        // events are), with x⁻ still the state before the raw change.
+        let t = (self.t0 + self.sub_before[first] as f64 * self.h).max(tk);
         let from = StanceSet(self.mode as u32);
         self.mode ^= confirmed;
         let to = StanceSet(self.mode as u32);
@@ -150,7 +153,7 @@ impl Recorder {
             self.failure.get_or_insert(RolloutError::Engine { knot: k, what: "more contact events in one knot than reserved" });
             return;
         }
-        out.push_event(k, j, Event { t, tau: (t - tk).max(0.0), x_minus: self.x_before[first], x_plus: *x, from, to, at_start: false });
+        out.push_event(k, j, Event { t, tau: t - tk, x_minus: self.x_before[first], x_plus: *x, from, to, at_start: false });
         self.count += 1;
     }
 }
