@@ -160,6 +160,17 @@ struct ForceJacobian {
     ju: SMatrix<f64, 12, NUM_MOTORS>,
 }
 
+/// One knot's running cost by term ([`A1Cost::terms`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CostTerms {
+    /// State and input tracking (eq. 34, with the GRF-weighted R of eq. 38-39).
+    pub tracking: f64,
+    /// The soft torque barrier.
+    pub barrier: f64,
+    /// Normal-force deficit, friction-cone excess and internal forces of the stance feet.
+    pub stance_forces: f64,
+}
+
 /// The active stance-force residuals of one foot: (value, ∂r/∂(f_x, f_y, f_z), weight).
 fn force_residuals(w: &A1Weights, f: &[f64]) -> [(f64, [f64; 3], f64); 3] {
     let (fx, fy, fz) = (f[0], f[1], f[2]);
@@ -207,6 +218,16 @@ impl A1Cost {
             None => 0.0,
         };
         contact + internal
+    }
+
+    /// A knot's running cost split by term (the sum is [`Cost::running_with_forces`]): for
+    /// reading what a plan pays for, e.g. `planner_process`'s `replay_solves` example.
+    pub fn terms(&self, k: usize, x: &State, u: &Torques, mode: StanceSet, transitions: usize, forces: &[f64]) -> CostTerms {
+        CostTerms {
+            tracking: self.tracking.running_in_mode(k, x, u, mode, transitions),
+            barrier: self.barrier(u),
+            stance_forces: self.force_penalty(mode, x, forces),
+        }
     }
 
     /// P = I − G⁺G over the 12 force entries of the stance feet of `mode` at x (swing rows and

@@ -23,7 +23,7 @@ pub mod step;
 pub mod system;
 pub mod target;
 
-pub use cost::{A1Cost, A1Weights};
+pub use cost::{A1Cost, A1Weights, CostTerms};
 pub use gait::{Gait, GaitError, GaitEvent, GaitKnot};
 pub use mpc::{Mpc, MpcSettings};
 pub use problem::{A1Solver, ProblemError, ProblemSettings, TrackingProblem};

@@ -1,0 +1,170 @@
+//! Replays a lock-step run's planner offline: the recorded estimates (a `launch` run's
+//! `run.mcap`) are fed to the same MPC the planner process builds from the same settings file,
+//! solve by solve, so each solve can be looked into — its iterations, step sizes, contact
+//! sequence and what its cost pays for — and a setting changed to see what it would have
+//! planned from the same states (open loop: the robot does not respond to the replayed plans).
+//!
+//!   cargo run --release -p planner_process --example replay_solves -- RUN.mcap \
+//!       --config planner_process/config/walk.toml \
+//!       [--gait-reference gait_reference/refs/trot_0p2.json] [--until 1.0] [--detail 0.61,0.62] [--json]
+//!
+//! `--set key=value` overrides one top-level setting of the file (e.g. `lock-step-iterations=20`).
+//! A solve's line: robot time, status, iterations, cost, transitions of the plan and the
+//! recorded planner's cost for the same state when the recording has it. `--detail` times add
+//! the iteration history and the final plan's cost by term and by knot.
+
+use dynamics::StanceSet;
+use msgs::{EstimatedState, Trajectory};
+use planner::{Mpc, A1};
+use planner_process::{Clock, PlannerConfig};
+use record::{read_recording, TopicKind};
+use std::collections::HashMap;
+use std::path::PathBuf;
+
+struct Args {
+    recording: PathBuf,
+    config: Option<PathBuf>,
+    gait: Option<PathBuf>,
+    until: f64,
+    detail: Vec<f64>,
+    set: Vec<String>,
+    json: bool,
+}
+
+fn parse() -> Result<Args, String> {
+    let mut it = std::env::args().skip(1);
+    let mut a = Args { recording: PathBuf::new(), config: None, gait: None, until: f64::INFINITY, detail: Vec::new(), set: Vec::new(), json: false };
+    let value = |name: &str, it: &mut dyn Iterator<Item = String>| it.next().ok_or(format!("{name} needs a value"));
+    while let Some(arg) = it.next() {
+        match arg.as_str() {
+            "--config" => a.config = Some(value("--config", &mut it)?.into()),
+            "--gait-reference" => a.gait = Some(value("--gait-reference", &mut it)?.into()),
+            "--until" => a.until = value("--until", &mut it)?.parse().map_err(|e| format!("--until: {e}"))?,
+            "--detail" => {
+                for t in value("--detail", &mut it)?.split(',') {
+                    a.detail.push(t.parse().map_err(|e| format!("--detail: {e}"))?);
+                }
+            }
+            "--set" => a.set.push(value("--set", &mut it)?),
+            "--json" => a.json = true,
+            s if s.starts_with("--") => return Err(format!("unknown option {s}")),
+            s => a.recording = s.into(),
+        }
+    }
+    if a.recording.as_os_str().is_empty() {
+        return Err("usage: replay_solves RUN.mcap [--config FILE] [--gait-reference FILE] [--until T] [--detail T,..] [--set k=v] [--json]".into());
+    }
+    Ok(a)
+}
+
+fn config(a: &Args) -> Result<PlannerConfig, String> {
+    let text = match &a.config {
+        Some(p) => std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?,
+        None => String::new(),
+    };
+    // Overrides are top-level keys: they go before the file's first table.
+    let text = a.set.iter().map(|s| s.replacen('=', " = ", 1) + "\n").collect::<String>() + &text;
+    let mut cfg: PlannerConfig = toml::from_str(&text).map_err(|e| format!("settings: {e}"))?;
+    if a.gait.is_some() {
+        cfg.gait_reference.clone_from(&a.gait);
+    }
+    Ok(cfg)
+}
+
+fn main() {
+    let args = parse().unwrap_or_else(|e| {
+        eprintln!("replay_solves: {e}");
+        std::process::exit(2)
+    });
+    let cfg = config(&args).unwrap_or_else(|e| {
+        eprintln!("replay_solves: {e}");
+        std::process::exit(2)
+    });
+    let rec = read_recording(&args.recording).unwrap_or_else(|e| {
+        eprintln!("replay_solves: {e}");
+        std::process::exit(2)
+    });
+    let a1 = A1::a1().expect("model");
+    let settings = cfg.mpc_settings(Clock::LockStep).expect("settings");
+    let pool = planner_process::worker::thread_pool(cfg.threads, &cfg.cores).expect("pool");
+    let mut mpc = match &cfg.gait_reference {
+        Some(p) => {
+            let gait = planner_process::gait::load(p, settings.problem.dt).unwrap_or_else(|e| {
+                eprintln!("replay_solves: {}: {e}", p.display());
+                std::process::exit(2)
+            });
+            Mpc::gait(&a1, settings, &gait, Some(pool)).expect("mpc")
+        }
+        None => Mpc::new(&a1, settings, Some(pool)).expect("mpc"),
+    };
+    let recorded: HashMap<u64, f64> =
+        rec.decode::<Trajectory>(TopicKind::Trajectory).iter().filter(|t| t.final_plan != 0).map(|t| (t.t0_robot_ns, t.cost)).collect();
+    let mut last_t = None;
+    let mut rows = Vec::new();
+    for est in rec.decode::<EstimatedState>(TopicKind::EstimatedState) {
+        let t = est.robot_time_ns as f64 * 1e-9;
+        if t > args.until + 1e-9 {
+            break;
+        }
+        if !cfg.on_grid(est.robot_time_ns) || last_t.is_some_and(|l| est.robot_time_ns <= l) {
+            continue;
+        }
+        last_t = Some(est.robot_time_ns);
+        let (q, v) = est.to_qv();
+        let x = a1.chart().state_to_model(&q, &v);
+        let mode = StanceSet(u32::from(est.contact_mask) & 0b1111);
+        let report = match mpc.solve(t, &x, mode) {
+            Ok(r) => r,
+            Err(e) => {
+                println!("{t:.3} error {e}");
+                mpc.reset();
+                continue;
+            }
+        };
+        let traj = mpc.problem.solver.trajectory();
+        let transitions: usize = traj.events.iter().map(|e| e.len()).sum();
+        let was = recorded.get(&est.robot_time_ns).copied();
+        let was_text = was.map_or(String::new(), |c| format!("  recorded {c:.2}"));
+        println!("{t:.3} {:?} it {:2} cost {:10.2} transitions {transitions:2}{was_text}", report.status, report.iterations, report.cost);
+        rows.push(format!(
+            "{{\"t\":{t:.3},\"status\":\"{:?}\",\"iterations\":{},\"cost\":{},\"transitions\":{transitions},\"recorded_cost\":{}}}",
+            report.status,
+            report.iterations,
+            report.cost,
+            was.map_or("null".into(), |c| c.to_string())
+        ));
+        if args.detail.iter().any(|d| (d - t).abs() < 5e-4) {
+            detail(&mpc, &report);
+        }
+    }
+    if args.json {
+        println!("{{\"solves\":[{}]}}", rows.join(","));
+    }
+}
+
+fn detail(mpc: &Mpc, report: &hilqr::solver::SolveReport<StanceSet>) {
+    println!("  history (iteration, cost, δJ, α, μ, modes):");
+    for h in &report.history {
+        let modes: Vec<String> = h.modes.as_slice().iter().map(|m| format!("{:04b}", m.0)).collect();
+        println!("    {:2} {:10.2} {:10.3e} {:.4} {:.1e} {}", h.iteration, h.cost, h.dj, h.alpha, h.mu, modes.join(" "));
+    }
+    let solver = &mpc.problem.solver;
+    let buf = solver.reference_rollout();
+    let t = &buf.traj;
+    let mut sum = planner::CostTerms::default();
+    println!("  knot  mode  tracking   barrier  stance-forces   base y, z, vy (world)  (every 5th knot)");
+    for k in 0..buf.horizon() {
+        let c = solver.cost.terms(k, &t.xs[k], &t.us[k], t.modes[k], t.transitions_before[k], buf.contact_force(k));
+        sum.tracking += c.tracking;
+        sum.barrier += c.barrier;
+        sum.stance_forces += c.stance_forces;
+        if k % 5 == 0 {
+            let x = &t.xs[k];
+            let (_, v) = mpc.problem.solver.system.chart().state_from_model(x);
+            println!("  {k:4}  {:04b} {:9.2} {:9.2} {:9.2}   {:6.3} {:6.3} {:6.2}", t.modes[k].0, c.tracking, c.barrier, c.stance_forces, x[1], x[2], v[1]);
+        }
+    }
+    let n = buf.horizon();
+    let terminal = hilqr::cost::Cost::terminal_in_mode(&solver.cost, &t.xs[n], t.modes[n], t.transitions_before[n]);
+    println!("  sums: tracking {:.2}, barrier {:.2}, stance forces {:.2}, terminal {:.2}", sum.tracking, sum.barrier, sum.stance_forces, terminal);
+}
