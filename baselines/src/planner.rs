@@ -23,6 +23,12 @@ pub struct PlannerConfig {
     /// Sensed contact overrides the schedule where they disagree (default: the Instant QP does,
     /// the Convex MPC follows the schedule, as in `centroidal::Settings::for_planner`).
     pub actual_contact: Option<bool>,
+    /// Robot time of the gait's time 0, s: the gait clock is pinned to robot time, so the robot
+    /// stands `gait.start-s` from then on and trots in the phase that time gives, whenever this
+    /// planner answers its first estimate. Two planners with the same value agree on the phase,
+    /// which is what a planner swapped in mid-walk needs (the feet in the air are the ones its
+    /// schedule swings). Absent: the gait's time 0 is the first estimate answered.
+    pub gait_start_s: Option<f64>,
 }
 
 /// Gait timing (see `centroidal::gait::GaitSettings`).
@@ -52,7 +58,7 @@ impl Default for GaitConfig {
 
 impl Default for PlannerConfig {
     fn default() -> Self {
-        Self { gait: GaitConfig::default(), knots: 16, knot_dt_ms: 1.0, actual_contact: None }
+        Self { gait: GaitConfig::default(), knots: 16, knot_dt_ms: 1.0, actual_contact: None, gait_start_s: None }
     }
 }
 
@@ -81,6 +87,9 @@ impl PlannerConfig {
         let finite = [g.period_s, g.duty, g.start_s, g.speed_mps, g.accel_mps2].iter().chain(&g.offsets).all(|x| x.is_finite());
         if !finite || g.period_s <= 0.05 || !(0.05..1.0).contains(&g.duty) || g.start_s < 0.0 || g.accel_mps2 <= 0.0 || g.speed_mps.abs() > 1.0 {
             return bad("gait: period-s > 0.05, duty in [0.05, 1), start-s >= 0, accel-mps2 > 0, |speed-mps| <= 1");
+        }
+        if self.gait_start_s.is_some_and(|t| !(t.is_finite() && t >= 0.0)) {
+            return bad("gait-start-s must be a robot time >= 0 s");
         }
         let mut s = Settings::for_planner(kind);
         s.gait = GaitSettings { period_s: g.period_s, duty: g.duty, offsets: g.offsets, start_s: g.start_s, speed_mps: g.speed_mps, accel_mps2: g.accel_mps2 };
@@ -123,6 +132,8 @@ pub struct BaselinePlanner {
     chart: SdkChart,
     knots: usize,
     knot_dt_s: f64,
+    /// The gait's time 0 in robot time, ns, when pinned (`gait-start-s`).
+    pinned_origin_ns: Option<u64>,
     origin_ns: Option<u64>,
     last_t_ns: Option<u64>,
     q: DVector<f64>,
@@ -145,6 +156,7 @@ impl BaselinePlanner {
             chart,
             knots: cfg.knots,
             knot_dt_s: cfg.knot_dt_ms * 1e-3,
+            pinned_origin_ns: cfg.gait_start_s.map(|t| (t * 1e9).round() as u64),
             origin_ns: None,
             last_t_ns: None,
             q: DVector::zeros(robot::NQ),
@@ -159,8 +171,9 @@ impl BaselinePlanner {
         self.kind
     }
 
-    /// Controller time of an estimate at robot time `t_ns`, s: the gait's clock starts at the
-    /// first estimate answered (the robot stands `start-s` from then on).
+    /// Controller time of an estimate at robot time `t_ns`, s: the gait's clock starts at
+    /// `gait-start-s` when set (0 before it), else at the first estimate answered (the robot
+    /// stands `start-s` from then on).
     pub fn controller_time_s(&self, t_ns: u64) -> f64 {
         t_ns.saturating_sub(self.origin_ns.unwrap_or(t_ns)) as f64 * 1e-9
     }
@@ -168,7 +181,7 @@ impl BaselinePlanner {
     /// The controller's tick at `est`: its command (kept for [`Self::fill`]).
     ///
     /// Robot time going backwards (a restarted simulator or a time reset) restarts the controller
-    /// from standing at that estimate.
+    /// at that estimate: from standing, or with `gait-start-s` in the phase of that robot time.
     pub fn step(&mut self, est: &EstimatedState) -> Result<Command, Skip> {
         if est.has_health(HEALTH_STALE_INPUT) {
             return Err(Skip::Stale);
@@ -184,14 +197,14 @@ impl BaselinePlanner {
                 if let Ok(l) = Locomotion::new(self.settings) {
                     self.loco = l;
                 }
-                self.origin_ns = None;
+                self.origin_ns = self.pinned_origin_ns;
                 self.restarts += 1;
             }
             Some(last) if t_ns == last => return Err(Skip::NotNewer),
             _ => {}
         }
         self.last_t_ns = Some(t_ns);
-        self.origin_ns.get_or_insert(t_ns);
+        self.origin_ns.get_or_insert(self.pinned_origin_ns.unwrap_or(t_ns));
         self.q.copy_from(&self.chart.q_to_model(&q));
         self.v.copy_from(&self.chart.v_to_model(&v));
         let t = self.controller_time_s(t_ns);

@@ -21,7 +21,7 @@ use crate::iqp::{BodyState, BodyTarget, InstantQp, IqpSettings};
 use crate::legs::{leg_torques, LegGains, LegTask};
 use crate::mpc::{ConvexMpc, MpcSettings, MAX_HORIZON};
 use crate::srbd::{rot_z, Body, NX};
-use crate::swing::{foothold, swing_point, FootholdSettings};
+use crate::swing::{foothold, swing_point, swing_start_under_way, FootholdSettings};
 use crate::{Command, ControlError};
 
 /// Which force planner runs.
@@ -232,14 +232,14 @@ impl Locomotion {
         }
         let rot = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[6], q[3], q[4], q[5]));
         let base = Vector3::new(q[0], q[1], q[2]);
-        let x = BodyState {
-            p: base + rot * self.com_offset_b,
-            v: rot * Vector3::new(v[0], v[1], v[2]),
-            rot,
-            omega: rot * Vector3::new(v[3], v[4], v[5]),
-        };
+        let x = BodyState { p: base + rot * self.com_offset_b, v: rot * Vector3::new(v[0], v[1], v[2]), rot, omega: rot * Vector3::new(v[3], v[4], v[5]) };
         let (roll, pitch, yaw_raw) = robot::attitude::roll_pitch_yaw(&[rot.i, rot.j, rot.k, rot.w]);
-        let (p0, yaw0) = *self.start.get_or_insert((x.p, yaw_raw));
+        // The reference starts where the robot is. A controller whose first tick is past the
+        // gait's start (its clock pinned to robot time, started mid-walk) puts the distance the
+        // command has covered by `t` behind that point, so it asks for the robot's position now,
+        // not for where a walk from its own start would be.
+        let gait = self.gait;
+        let (p0, yaw0) = *self.start.get_or_insert_with(|| (x.p - rot_z(yaw_raw) * Vector3::new(gait.distance(t), 0.0, 0.0), yaw_raw));
         let yaw = yaw0 + wrap(yaw_raw - yaw0);
         let heading = rot_z(yaw0);
         // Desired CoM at time τ along the start heading, held laterally and at the start height.
@@ -278,12 +278,14 @@ impl Locomotion {
             }
             match phase {
                 LegPhase::Swing(s) => {
-                    if !self.in_swing[i] {
-                        self.swing_start[i] = feet_p[i];
-                        self.in_swing[i] = true;
-                    }
                     let nominal = base + rot_z(yaw) * self.nominal_b[i];
                     let end = foothold(&self.s.foothold, &nominal, &x.v, &vd_now, self.gait.swing_left_s(i, t), self.gait.stance_s(), ground);
+                    if !self.in_swing[i] {
+                        // A swing under way at the controller's first tick (started mid-walk, as a
+                        // planner swapped in): the lift-off point that puts the foot where it is.
+                        self.swing_start[i] = if self.tick == 1 && s > 0.0 { swing_start_under_way(&feet_p[i], &end, s) } else { feet_p[i] };
+                        self.in_swing[i] = true;
+                    }
                     let sp = swing_point(&self.swing_start[i], &end, self.s.foothold.height_m, s, self.gait.swing_s());
                     tasks[i] = LegTask::Track { p: sp.p, v: sp.v };
                     // The foot will push from where it lands, not from where it is now.
@@ -319,16 +321,27 @@ impl Locomotion {
                     let n = self.mpc.s.horizon;
                     let dt = self.mpc.s.dt;
                     let x0 = SVector::<f64, NX>::from_column_slice(&[
-                        roll, pitch, yaw, x.p.x, x.p.y, x.p.z, x.omega.x, x.omega.y, x.omega.z, x.v.x, x.v.y, x.v.z, -robot::GRAVITY,
+                        roll,
+                        pitch,
+                        yaw,
+                        x.p.x,
+                        x.p.y,
+                        x.p.z,
+                        x.omega.x,
+                        x.omega.y,
+                        x.omega.z,
+                        x.v.x,
+                        x.v.y,
+                        x.v.z,
+                        -robot::GRAVITY,
                     ]);
                     let pd0 = p_des(&self.gait, t);
                     for k in 0..n {
                         let tau = t + (k + 1) as f64 * dt;
                         let pk = p_des(&self.gait, tau) - pd0 + pd0 + clamp;
                         let vk = v_des(&self.gait, tau);
-                        self.xref[k] = SVector::<f64, NX>::from_column_slice(&[
-                            0.0, 0.0, yaw0, pk.x, pk.y, p0.z, 0.0, 0.0, 0.0, vk.x, vk.y, 0.0, -robot::GRAVITY,
-                        ]);
+                        self.xref[k] =
+                            SVector::<f64, NX>::from_column_slice(&[0.0, 0.0, yaw0, pk.x, pk.y, p0.z, 0.0, 0.0, 0.0, vk.x, vk.y, 0.0, -robot::GRAVITY]);
                         self.table[k] = if k == 0 { stance } else { self.gait.stance_mask(t + (k as f64 + 0.5) * dt) };
                     }
                     self.stats.solves += 1;

@@ -92,6 +92,17 @@ pub fn swing_point(start: &Vector3<f64>, end: &Vector3<f64>, height: f64, s: f64
     SwingPoint { p, v, a }
 }
 
+/// The lift-off point of a swing already under way: the foot is at `now` at progress `s` of a
+/// swing ending at `end`. Horizontally the start that puts [`swing_point`] at `now` (late in the
+/// swing, where that start would lie far behind, the extrapolation is capped at 10 times the
+/// distance left); vertically the ground, `end.z` (a swing lifts off from where it lands), so the
+/// height profile is the nominal one a controller on the same gait clock was flying.
+pub fn swing_start_under_way(now: &Vector3<f64>, end: &Vector3<f64>, s: f64) -> Vector3<f64> {
+    let (sigma, _, _) = smoothstep(0.0, 1.0, s.clamp(0.0, 1.0));
+    let back = sigma / (1.0 - sigma).max(0.1);
+    Vector3::new(now.x + back * (now.x - end.x), now.y + back * (now.y - end.y), end.z)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -109,6 +120,20 @@ mod tests {
         let (s, h) = (0.3, 1e-6);
         let d = (swing_point(&a, &b, 0.08, s + h, 0.2).p - swing_point(&a, &b, 0.08, s - h, 0.2).p) / (2.0 * h * 0.2);
         assert!((d - swing_point(&a, &b, 0.08, s, 0.2).v).norm() < 1e-6);
+    }
+
+    #[test]
+    fn a_swing_joined_under_way_continues_from_where_the_foot_is() {
+        let (a, b) = (Vector3::new(0.0, -0.13, 0.015), Vector3::new(0.1, -0.11, 0.015));
+        for s in [0.1, 0.3, 0.5, 0.7] {
+            let now = swing_point(&a, &b, 0.08, s, 0.2).p;
+            let start = swing_start_under_way(&now, &b, s);
+            assert!((start - a).norm() < 1e-12, "s = {s}: {start} vs {a}");
+            assert!((swing_point(&start, &b, 0.08, s, 0.2).p - now).norm() < 1e-12);
+        }
+        // Late in the swing the start is not extrapolated without bound.
+        let start = swing_start_under_way(&Vector3::new(0.05, 0.0, 0.05), &Vector3::new(0.1, 0.0, 0.015), 0.99);
+        assert!((start.x - 0.05).abs() <= 10.0 * 0.05 + 1e-12 && start.z == 0.015, "{start}");
     }
 
     #[test]
