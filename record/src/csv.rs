@@ -180,3 +180,59 @@ pub fn topic_csv(rec: &Recording, kind: TopicKind) -> Option<String> {
     }
     any.then_some(out)
 }
+
+/// Every plan's knots, one row per knot: which plan (`trajectory_id`, `final_plan`, the state
+/// time `t0_robot_s` it starts from), the knot's index and robot time, its planned contact mask
+/// (bit i = SDK leg i) and base position. What a gait diagram of the plans needs (the paper's
+/// Figs. 11-12: the planned contact sequence after a push against the gait's). `None` without
+/// plans.
+pub fn plan_knots_csv(rec: &Recording) -> Option<String> {
+    let mut out = String::from("trajectory_id,final_plan,t0_robot_s,knot,t_robot_s,contact_mask,px,py,pz\n");
+    let mut any = false;
+    for t in rec.decode::<Trajectory>(TopicKind::Trajectory) {
+        any = true;
+        let t0 = t.t0_robot_ns as f64 * 1e-9;
+        for (k, knot) in t.knots().iter().enumerate() {
+            let _ = writeln!(
+                out,
+                "{},{},{},{k},{},{},{},{},{}",
+                t.trajectory_id,
+                t.final_plan,
+                t0,
+                t0 + k as f64 * t.knot_dt,
+                knot.contact_mask,
+                knot.q[0],
+                knot.q[1],
+                knot.q[2]
+            );
+        }
+    }
+    any.then_some(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::reader::RecordedMessage;
+
+    #[test]
+    fn plan_knots_are_one_row_per_valid_knot_with_its_time_and_mask() {
+        let mut plan = Trajectory::new_boxed();
+        plan.trajectory_id = 7;
+        plan.final_plan = 1;
+        plan.t0_robot_ns = 610_000_000;
+        plan.knot_dt = 0.01;
+        plan.knot_count = 3;
+        plan.knots[1].contact_mask = 0b1001;
+        plan.knots[2].q[1] = 0.25;
+        plan.knots[3].contact_mask = 0b1111; // past knot_count: not exported
+        let data = crate::kind::as_bytes(&*plan).to_vec();
+        let rec = Recording { messages: vec![RecordedMessage { kind: TopicKind::Trajectory, log_time: 1, sequence: 0, data }], ..Default::default() };
+        let text = plan_knots_csv(&rec).unwrap();
+        let rows: Vec<&str> = text.lines().collect();
+        assert_eq!(rows.len(), 4, "{text}");
+        assert_eq!(rows[2], "7,1,0.61,1,0.62,9,0,0,0");
+        assert!(rows[3].starts_with("7,1,0.61,2,0.63") && rows[3].ends_with(",0,0,0.25,0"), "{}", rows[3]);
+        assert!(plan_knots_csv(&Recording::default()).is_none());
+    }
+}

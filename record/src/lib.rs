@@ -21,7 +21,7 @@ pub mod replay;
 pub mod writer;
 
 pub use capture::{Capture, CaptureError};
-pub use csv::topic_csv;
+pub use csv::{plan_knots_csv, topic_csv};
 pub use kind::{from_bytes, TopicKind};
 pub use plot::plot_recording;
 pub use reader::{read_recording, RecordedMessage, Recording};

@@ -7,7 +7,7 @@ use clap::{Parser, Subcommand};
 use msgs::process::{init, shutdown_requested, CommonArgs};
 use msgs::Bus;
 use record::writer::BackgroundWriter;
-use record::{plot_recording, read_recording, replay, topic_csv, Capture, McapRecorder, Pace, TopicKind};
+use record::{plan_knots_csv, plot_recording, read_recording, replay, topic_csv, Capture, McapRecorder, Pace, TopicKind};
 use tracing::{info, warn};
 
 #[derive(Parser)]
@@ -61,7 +61,7 @@ enum Cmd {
         #[arg(long, default_value_t = 1000)]
         step_timeout_ms: u64,
     },
-    /// Write one CSV file per topic.
+    /// Write one CSV file per topic, and `trajectory_knots.csv` (every plan's knots: time, contact mask, base position).
     Export {
         /// Recording.
         file: PathBuf,
@@ -201,6 +201,11 @@ fn main() {
                     std::fs::write(&p, text).unwrap_or_else(|e| fail(&e.to_string()));
                     println!("wrote {}", p.display());
                 }
+            }
+            if let Some(text) = plan_knots_csv(&rec) {
+                let p = out.join("trajectory_knots.csv");
+                std::fs::write(&p, text).unwrap_or_else(|e| fail(&e.to_string()));
+                println!("wrote {}", p.display());
             }
             if let Some(why) = &rec.stopped_early {
                 println!("note: {why}");

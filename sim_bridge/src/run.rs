@@ -11,8 +11,10 @@
 //!   valid LowCmd arrived for `command-timeout-ms` (like the A1's boards).
 //! - **Lock-step**: after publishing tick k the bridge waits for a valid LowCmd whose
 //!   `robot_time_ns` answers it. A wall-clock liveness watchdog (`liveness-timeout-ms` since the
-//!   last valid LowCmd) fires if the controller falls silent: the simulation then advances in
-//!   real time with damping until valid commands return.
+//!   last valid LowCmd, or, before the first, since the bridge began waiting for it) fires if the
+//!   controller falls silent: the simulation then advances in real time with damping until valid
+//!   commands return. Only the first tick, which no controller can answer, is always damped, so
+//!   a run does not depend on how fast its controller starts.
 
 use std::time::{Duration, Instant};
 
@@ -80,6 +82,7 @@ pub fn run(bus: &Bus, config: &BridgeConfig, bridge: &mut Bridge) -> Result<RunS
     let liveness = Duration::from_secs_f64(config.liveness_timeout_ms * 1e-3);
     let command_timeout = Duration::from_secs_f64(config.command_timeout_ms * 1e-3);
     let mut paced = false;
+    let mut first_wait: Option<Instant> = None;
     // READY once every port is open; the watchdog helper keeps systemd fed while this loop beats.
     let sd = msgs::process::SystemdNotify::ready("sim_bridge: ports open");
     let beat = sd.heartbeat();
@@ -122,7 +125,15 @@ pub fn run(bus: &Bus, config: &BridgeConfig, bridge: &mut Bridge) -> Result<RunS
                         }
                         GateDecision::Open | GateDecision::GaveUp => {}
                     }
-                    if bridge.commands_stale(now, liveness) {
+                    // Before the first answer the watchdog counts from the first wait, not from
+                    // start-up: a controller still setting up would otherwise get a load-dependent
+                    // number of damped ticks, and a lock-step run would depend on the machine.
+                    let stale = if seen && bridge.last_answered_ns().is_none() {
+                        now.saturating_duration_since(*first_wait.get_or_insert(now)) > liveness
+                    } else {
+                        bridge.commands_stale(now, liveness)
+                    };
+                    if stale {
                         // Watchdog: advance in real time, damped.
                         if !paced {
                             pacer.restart();

@@ -18,14 +18,7 @@ use robot::wire::{MODE_DAMPING, MODE_SERVO};
 /// Start `exe --prefix <prefix> extra…`; the guard kills it when the test ends, however it ends.
 fn spawn(exe: &str, prefix: &str, extra: &[&str]) -> ChildGuard {
     ChildGuard::start(
-        Command::new(exe)
-            .arg("--prefix")
-            .arg(prefix)
-            .args(extra)
-            .env("HILQR_LOG", "warn")
-            .stdin(Stdio::null())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::inherit()),
+        Command::new(exe).arg("--prefix").arg(prefix).args(extra).env("HILQR_LOG", "warn").stdin(Stdio::null()).stdout(Stdio::piped()).stderr(Stdio::inherit()),
     )
 }
 
@@ -187,4 +180,27 @@ fn lock_step_bridge_waits_for_answers_then_its_watchdog_damps() {
     let summary = stop(bridge);
     let _ = std::fs::remove_dir_all(cfg.parent().unwrap());
     assert!(summary.contains("HILQR_SUMMARY"), "{summary}");
+}
+
+/// A lock-step run must not depend on how fast its controller starts: before the first answer
+/// the bridge waits (up to the liveness timeout), so a commander that takes 300 ms to answer its
+/// first state costs no damped tick beyond the first, which no controller can answer. (Before
+/// this rule the bridge advanced damped in real time until the first command, and a loaded
+/// machine gave the same scenario a different start: seen on the hilqr_walk stack, 2 against 4
+/// damped ticks, and one 1.5 m/s push trial that fell in one run and not in the other.)
+#[test]
+fn lock_step_bridge_waits_for_a_slow_starting_controller_without_damping() {
+    let prefix = format!("hqt_simbr_late_{}", std::process::id());
+    let cfg = config_file(&prefix, "clock = \"lock-step\"\nliveness-timeout-ms = 2000.0\nstats-period-ms = 200.0\n");
+    let mut obs = Observer::new(&prefix);
+    let commander = spawn(env!("CARGO_BIN_EXE_sim_commander"), &prefix, &["--first-answer-delay-ms", "300"]);
+    std::thread::sleep(Duration::from_millis(300));
+    let bridge = spawn(env!("CARGO_BIN_EXE_sim_bridge"), &prefix, &["--config", cfg.to_str().unwrap()]);
+    assert!(obs.until(Duration::from_secs(20), |o| o.servo_count() > 200), "ticks answered by the commander");
+    drop(commander);
+    let summary = stop(bridge);
+    let _ = std::fs::remove_dir_all(cfg.parent().unwrap());
+    let damped: Vec<u64> = obs.seen.iter().filter(|s| s.damping).map(|s| s.robot_ns).collect();
+    assert!(damped.iter().all(|&t| t <= 1_000_000), "damped ticks at robot times (ns) {damped:?}");
+    assert!(summary.contains("\"damping_ticks\":1,"), "{summary}");
 }

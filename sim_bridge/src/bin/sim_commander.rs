@@ -1,7 +1,8 @@
 //! `sim_commander`: a minimal controller for tests and demos. It answers every LowState with a
 //! PD stand command (Unitree's stance gains, `robot::STAND_POSE`) that carries the state's
 //! robot time, so a lock-step `sim_bridge` advances. `--invalid-every N` makes every N-th command
-//! invalid (a NaN feed-forward torque) to exercise the bridge's rejection path.
+//! invalid (a NaN feed-forward torque) to exercise the bridge's rejection path;
+//! `--first-answer-delay-ms D` holds the first answer D ms, like a controller still setting up.
 
 use std::time::Duration;
 
@@ -17,6 +18,9 @@ struct Args {
     /// Make every N-th command invalid (0: never).
     #[arg(long, default_value_t = 0)]
     invalid_every: u64,
+    /// Hold the answer to the first LowState this long, ms (a controller still setting up).
+    #[arg(long, default_value_t = 0)]
+    first_answer_delay_ms: u64,
 }
 
 fn main() {
@@ -32,6 +36,9 @@ fn main() {
         let Ok(Some(state)) = states.latest() else { continue };
         let (t, seq) = (state.robot_time_ns, state.header.seq);
         drop(state);
+        if sent == 0 {
+            std::thread::sleep(Duration::from_millis(args.first_answer_delay_ms));
+        }
         sent += 1;
         let poison = args.invalid_every > 0 && sent.is_multiple_of(args.invalid_every);
         commands
