@@ -17,7 +17,9 @@
 //!
 //! The stand target is the same at every knot, so its time index plays no role. A gait target
 //! maps t to its own knots ([`TrackingProblem::offset_at`]: knot 0 at the first solve's t, as
-//! the baselines start their gait clock at their first estimate), and the horizon is moved
+//! the baselines start their gait clock at their first estimate, or at a robot time pinned by
+//! [`TrackingProblem::pin_origin`], which a planner swapped in mid-walk needs to plan in the
+//! phase of the robot's feet), and the horizon is moved
 //! there before the shift: the cost, the freed tail and the target candidate all follow the
 //! gait's clock, while the shifted solution keeps its own contact timing (the hybrid cost
 //! update compares an early or late touchdown with the target's extensions, IV-A).

@@ -219,7 +219,8 @@ impl TrackingProblem {
     }
 
     /// The target knot a solve at robot time `t` starts from (0 for the stand; for a gait,
-    /// the knot nearest `t` on the gait clock, whose origin is the first call's `t`).
+    /// the knot nearest `t` on the gait clock, whose origin is the first call's `t` unless
+    /// [`Self::pin_origin`] fixed it; 0 before the origin).
     pub fn offset_at(&mut self, t: f64) -> usize {
         match &mut self.clock {
             TargetClock::Constant => 0,
@@ -230,8 +231,17 @@ impl TrackingProblem {
         }
     }
 
-    /// Robot time of the target's knot 0 (None before the first solve of a gait; the stand
-    /// has no clock).
+    /// Pins the gait clock: the target's knot 0 at robot time `t` (s) instead of at the first
+    /// solve's time, so a planner started mid-walk plans from the gait's knot of its first
+    /// state's time, in the phase of the robot's feet. No effect on the stand.
+    pub fn pin_origin(&mut self, t: f64) {
+        if let TargetClock::Gait { origin } = &mut self.clock {
+            *origin = Some(t);
+        }
+    }
+
+    /// Robot time of the target's knot 0 (None before the first solve of a gait unless pinned;
+    /// the stand has no clock).
     pub fn origin(&self) -> Option<f64> {
         match self.clock {
             TargetClock::Constant => None,

@@ -66,6 +66,12 @@ pub struct PlannerConfig {
     /// `gait_reference/refs/trot_0p2.json`; relative paths from the working directory). Its
     /// knot 0 is put at the first estimate planned from. Absent: the stand target.
     pub gait_reference: Option<std::path::PathBuf>,
+    /// Robot time, s, of the recorded gait's knot 0: the gait clock pinned to robot time, so a
+    /// planner that starts mid-walk (swapped in) plans from the gait's knot of its first state's
+    /// time, in the phase of the feet the robot has in the air; the baselines' `gait-start-s`
+    /// with the same value trots in the same phase (the recording's knot 0 is their first tick).
+    /// Absent: knot 0 at the first estimate planned from.
+    pub gait_start_s: Option<f64>,
     /// Objective weights (default [`PlannerConfig::closed_loop_weights`]). A `[weights]` table
     /// in a file starts from `planner::A1Weights`' defaults for the keys it omits, so give
     /// `position-xy` there too.
@@ -103,6 +109,7 @@ impl Default for PlannerConfig {
             cores: Vec::new(),
             max_estimate_age_ms: 50.0,
             gait_reference: None,
+            gait_start_s: None,
             weights: Self::closed_loop_weights(),
         }
     }
@@ -128,6 +135,9 @@ impl PlannerConfig {
         }
         if !(self.solve_grid_ms.is_finite() && self.solve_grid_ms >= 0.0) || !(self.budget_ms.is_finite() && self.budget_ms > 0.0) {
             return bad(format!("solve-grid-ms = {}, budget-ms = {}", self.solve_grid_ms, self.budget_ms));
+        }
+        if self.gait_start_s.is_some_and(|t| !(t.is_finite() && t >= 0.0)) {
+            return bad(format!("gait-start-s = {:?} (a robot time ≥ 0 s)", self.gait_start_s));
         }
         let mut problem = planner::ProblemSettings {
             horizon: self.horizon,
@@ -183,7 +193,12 @@ mod tests {
 
     #[test]
     fn impossible_settings_are_refused() {
-        for f in [|c: &mut PlannerConfig| c.horizon = 65, |c: &mut PlannerConfig| c.knot_ms = f64::NAN, |c: &mut PlannerConfig| c.threads = 0] {
+        for f in [
+            |c: &mut PlannerConfig| c.horizon = 65,
+            |c: &mut PlannerConfig| c.knot_ms = f64::NAN,
+            |c: &mut PlannerConfig| c.threads = 0,
+            |c: &mut PlannerConfig| c.gait_start_s = Some(-1.0),
+        ] {
             let mut c = PlannerConfig::default();
             f(&mut c);
             assert!(c.mpc_settings(Clock::RealTime).is_err());

@@ -99,12 +99,12 @@ fn run(prefix: &str, cfg: &PlannerConfig, clock: Clock, settings: planner::MpcSe
     let gait = match &cfg.gait_reference {
         Some(path) => {
             let g = planner_process::gait::load(path, settings.problem.dt)?;
-            info!(file = %path.display(), knots = g.knots.len(), events = g.events.len(), "target: recorded gait");
+            info!(file = %path.display(), knots = g.knots.len(), events = g.events.len(), gait_start_s = ?cfg.gait_start_s, "target: recorded gait");
             Some(g)
         }
         None => None,
     };
-    let w = worker::spawn(&a1, settings, gait.as_ref(), pool, publish_intermediate)?;
+    let w = worker::spawn(&a1, settings, gait.as_ref(), cfg.gait_start_s, pool, publish_intermediate)?;
     let build_ms = built.elapsed().as_secs_f64() * 1e3;
     info!(build_ms, horizon = settings.problem.horizon, clock = ?clock, "target gain schedule computed");
 

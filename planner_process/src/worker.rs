@@ -118,20 +118,36 @@ pub fn thread_pool(threads: usize, cores: &[usize]) -> Result<Arc<rayon::ThreadP
         .map(Arc::new)
 }
 
-/// Builds the MPC (the target's gain schedule is computed here, before the first state) and
-/// starts the solver thread.
-/// The target is `gait` when given, else the stand.
-pub fn spawn(
+/// The MPC on `gait` when given, else on the stand (the target's gain schedule is computed
+/// here); `gait_start_s` pins the gait's knot 0 to that robot time (`gait-start-s`; None: the
+/// first solve's time).
+pub fn build_mpc(
     a1: &A1,
     settings: MpcSettings,
     gait: Option<&planner::Gait>,
+    gait_start_s: Option<f64>,
     pool: Arc<rayon::ThreadPool>,
-    publish_intermediate: bool,
-) -> Result<WorkerHandles, planner::ProblemError> {
+) -> Result<Mpc, planner::ProblemError> {
     let mut mpc = match gait {
         Some(g) => Mpc::gait(a1, settings, g, Some(pool))?,
         None => Mpc::new(a1, settings, Some(pool))?,
     };
+    if let Some(t) = gait_start_s {
+        mpc.problem.pin_origin(t);
+    }
+    Ok(mpc)
+}
+
+/// Builds the MPC ([`build_mpc`], before the first state) and starts the solver thread.
+pub fn spawn(
+    a1: &A1,
+    settings: MpcSettings,
+    gait: Option<&planner::Gait>,
+    gait_start_s: Option<f64>,
+    pool: Arc<rayon::ThreadPool>,
+    publish_intermediate: bool,
+) -> Result<WorkerHandles, planner::ProblemError> {
+    let mut mpc = build_mpc(a1, settings, gait, gait_start_s, pool)?;
     let cancel = mpc.problem.solver.cancel_token();
     let (jobs_tx, jobs_rx) = bounded::<Job>(1);
     let (out_tx, out_rx) = bounded::<FromWorker>(2 * PLAN_BUFFERS + 2);
