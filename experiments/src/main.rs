@@ -142,6 +142,14 @@ fn sweep_main(table: Table, a: SweepArgs) {
                 if let Err(e) = &nominal {
                     eprintln!("[experiments] no nominal curve in the plots: {e}");
                 }
+                let gait = std::fs::read_to_string(&reference).map_err(|e| e.to_string()).and_then(|t| experiments::plots::reference_masks(&t));
+                match &gait {
+                    Ok(g) => match experiments::plots::gait_plots(&rows, g, &plots) {
+                        Ok(files) => files.iter().for_each(|f| eprintln!("[experiments] wrote {}", f.display())),
+                        Err(e) => eprintln!("[experiments] gait diagrams failed: {e}"),
+                    },
+                    Err(e) => eprintln!("[experiments] no gait diagrams: {e}"),
+                }
                 experiments::plots::table2_plots(&rows, nominal.as_deref().ok(), &plots)
             }
             Table::Table3 => experiments::plots::table3_plots(&rows, &plots),

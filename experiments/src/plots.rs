@@ -6,6 +6,8 @@
 //!   end of the run); `lateral_<speed>.svg` puts all push times of a speed on one page.
 //! - Table III (Fig. 14): per controller, base height, lateral and forward position against time,
 //!   one curve per seed, the block window shaded: `motor_block_<controller>.svg`.
+//! - Table II (Figs. 11-12): per push speed and push time, the contact sequence of each
+//!   controller's first plan after the push against the gait reference's: `gait_<speed>.svg`.
 
 use std::path::{Path, PathBuf};
 
@@ -184,4 +186,131 @@ pub fn table3_plots(rows: &[&TrialRow], out: &Path) -> PlotResult<Vec<PathBuf>> 
         root.present()?;
     }
     Ok(files)
+}
+
+/// Leg names in SDK order (bit i of a contact mask).
+const LEGS: [&str; 4] = ["FR", "FL", "RR", "RL"];
+
+/// The gait's planned contact masks: (robot time, mask) per knot of the gait reference file,
+/// robot time = reference time + [`crate::push_times::GAIT_CLOCK_OFFSET_S`].
+pub fn reference_masks(reference_json: &str) -> Result<Vec<(f64, u8)>, String> {
+    #[derive(serde::Deserialize)]
+    struct Knot {
+        t: f64,
+        mask: u8,
+    }
+    #[derive(serde::Deserialize)]
+    struct Reference {
+        knots: Vec<Knot>,
+    }
+    let r: Reference = serde_json::from_str(reference_json).map_err(|e| format!("gait reference: {e}"))?;
+    Ok(r.knots.iter().map(|k| (k.t + crate::push_times::GAIT_CLOCK_OFFSET_S, k.mask)).collect())
+}
+
+/// Gait (Hildebrand) diagrams, the paper's Figs. 11-12: per push speed one page, per push time one
+/// panel with, for each leg, the gait reference's contact sequence and each controller's first
+/// final plan after the push (`first_plan.csv`) over that plan's horizon; a bar is stance.
+/// HiLQR MPC may change the sequence; the baselines plan the gait's fixed schedule. Returns the
+/// files written (none without plans).
+pub fn gait_plots(rows: &[&TrialRow], reference: &[(f64, u8)], out: &Path) -> PlotResult<Vec<PathBuf>> {
+    std::fs::create_dir_all(out)?;
+    let mut speeds: Vec<f64> = rows.iter().filter_map(|r| r.spec.push_mps).collect();
+    speeds.sort_by(f64::total_cmp);
+    speeds.dedup();
+    let mut files = Vec::new();
+    for v in speeds {
+        let mut times: Vec<f64> = rows.iter().filter(|r| r.spec.push_mps == Some(v)).filter_map(|r| r.spec.push_at_s).collect();
+        times.sort_by(f64::total_cmp);
+        times.dedup();
+        // Per push time: the controllers' first plans.
+        let panels: Vec<(f64, Vec<(Controller, Vec<(f64, u8)>)>)> = times
+            .iter()
+            .map(|&t| {
+                let mut plans: Vec<(Controller, Vec<(f64, u8)>)> = rows
+                    .iter()
+                    .filter(|r| r.spec.push_mps == Some(v) && r.spec.push_at_s == Some(t))
+                    .filter_map(|r| {
+                        crate::trace::read_first_plan(&Path::new(&r.dir).join("first_plan.csv")).ok().filter(|p| !p.is_empty()).map(|p| (r.spec.controller, p))
+                    })
+                    .collect();
+                plans.sort_by_key(|(c, _)| *c);
+                (t, plans)
+            })
+            .filter(|(_, p)| !p.is_empty())
+            .collect();
+        if panels.is_empty() {
+            continue;
+        }
+        let path = out.join(format!("gait_{}.svg", speed(v).replace('.', "p")));
+        files.push(path.clone());
+        let root = SVGBackend::new(&path, (1000, 260 * panels.len() as u32)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let root =
+            root.titled(&format!("Lateral push {} m/s: contact sequence of the first plan after the push (bar = stance)", speed(v)), ("sans-serif", 20))?;
+        for (area, (t, plans)) in root.split_evenly((panels.len(), 1)).iter().zip(&panels) {
+            gait_panel(area, *t, plans, reference)?;
+        }
+        root.present()?;
+    }
+    Ok(files)
+}
+
+fn gait_panel(
+    area: &DrawingArea<SVGBackend, plotters::coord::Shift>,
+    push_at: f64,
+    plans: &[(Controller, Vec<(f64, u8)>)],
+    reference: &[(f64, u8)],
+) -> PlotResult<()> {
+    let x0 = plans.iter().filter_map(|(_, p)| p.first().map(|k| k.0)).fold(f64::INFINITY, f64::min);
+    let x1 = plans.iter().filter_map(|(_, p)| p.last().map(|k| k.0)).fold(f64::NEG_INFINITY, f64::max) + 0.01;
+    // Rows, top to bottom: per leg the reference, then each controller's plan.
+    let per_leg = 1 + plans.len();
+    let n_rows = LEGS.len() * per_leg;
+    let label = |row: usize| -> String {
+        let (leg, i) = (row / per_leg, row % per_leg);
+        if i == 0 {
+            format!("{} gait", LEGS[leg])
+        } else {
+            format!("{} {}", LEGS[leg], plans[i - 1].0.paper_name())
+        }
+    };
+    let mut chart = ChartBuilder::on(area)
+        .caption(format!("push at {push_at} s"), ("sans-serif", 15))
+        .margin(8)
+        .x_label_area_size(30)
+        .y_label_area_size(130)
+        .build_cartesian_2d(x0..x1, 0.0..n_rows as f64)?;
+    chart
+        .configure_mesh()
+        .x_desc("robot time [s]")
+        .y_labels(n_rows)
+        .y_label_formatter(&|y| {
+            let row = n_rows as f64 - y - 0.5;
+            if (row - row.round()).abs() < 0.05 && row >= 0.0 && (row.round() as usize) < n_rows {
+                label(row.round() as usize)
+            } else {
+                String::new()
+            }
+        })
+        .disable_y_mesh()
+        .draw()?;
+    let y_of = |row: usize| (n_rows - row - 1) as f64;
+    let bars = |knots: &[(f64, u8)], leg: usize, row: usize, colour: RGBColor| -> Vec<Rectangle<(f64, f64)>> {
+        knots
+            .windows(2)
+            .filter(|w| w[0].0 >= x0 - 1e-9 && w[0].0 < x1 && w[0].1 & (1 << leg) != 0)
+            .map(|w| Rectangle::new([(w[0].0, y_of(row) + 0.15), (w[1].0, y_of(row) + 0.85)], colour.filled()))
+            .collect()
+    };
+    for leg in 0..LEGS.len() {
+        chart.draw_series(bars(reference, leg, leg * per_leg, RGBColor(90, 90, 90)))?;
+        for (i, (c, plan)) in plans.iter().enumerate() {
+            let mut knots = plan.clone();
+            if let Some(&(t, m)) = plan.last() {
+                knots.push((t + 0.01, m));
+            }
+            chart.draw_series(bars(&knots, leg, leg * per_leg + 1 + i, colour(*c)))?;
+        }
+    }
+    Ok(())
 }

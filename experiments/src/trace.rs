@@ -1,7 +1,10 @@
 //! The base trace of a trial for the plots: `record export run.mcap` (CSV per topic), from its
 //! `ground_truth.csv` (the true state: `robot_time_s`, base position `px, py, pz`, and per leg
-//! `<LEG>_contact`) every 10th sample, kept as `trace.csv` in the trial directory; the full
-//! export is deleted (70 MB per 10 s trial), the recording stays.
+//! `<LEG>_contact`) every 10th sample, kept as `trace.csv` in the trial directory; and from its
+//! `trajectory_knots.csv` the first final plan that starts at or after the push, kept as
+//! `first_plan.csv` (knot time and planned contact mask: the paper's Figs. 11-12 compare its
+//! contact sequence with the gait's). The full export is deleted (70 MB per 10 s trial), the
+//! recording stays.
 
 use std::path::Path;
 use std::process::{Command, Stdio};
@@ -84,8 +87,46 @@ pub fn nominal_lateral(reference_json: &str) -> Result<Vec<(f64, f64)>, String> 
     Ok(r.knots.iter().filter_map(|k| k.q.get(1).map(|y| (k.t + crate::push_times::GAIT_CLOCK_OFFSET_S, y - y0))).collect())
 }
 
-/// Exports `dir/run.mcap` with `record export` and keeps `dir/trace.csv`.
-pub fn export_trace(bin_dir: &Path, dir: &Path) -> Result<(), String> {
+/// The knots (robot time, planned contact mask) of the first final plan in `trajectory_knots.csv`'s
+/// text that starts at or after `after_s`; empty if there is none.
+pub fn first_plan_after(text: &str, after_s: f64) -> Result<Vec<(f64, u8)>, String> {
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().ok_or("trajectory_knots.csv is empty")?.split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).ok_or_else(|| format!("trajectory_knots.csv has no column `{name}`"));
+    let (id, fin, t0, t, mask) = (col("trajectory_id")?, col("final_plan")?, col("t0_robot_s")?, col("t_robot_s")?, col("contact_mask")?);
+    let mut chosen: Option<&str> = None;
+    let mut out = Vec::new();
+    for (k, line) in lines.enumerate() {
+        let f: Vec<&str> = line.split(',').collect();
+        let get = |i: usize| f.get(i).copied().ok_or_else(|| format!("trajectory_knots.csv row {}: column {i}", k + 2));
+        let num = |i: usize| get(i).and_then(|s| s.parse::<f64>().map_err(|e| format!("trajectory_knots.csv row {}: {e}", k + 2)));
+        match chosen {
+            None if get(fin)? == "1" && num(t0)? >= after_s - 1e-9 => chosen = Some(get(id)?),
+            Some(c) if c != get(id)? => break,
+            _ => {}
+        }
+        if chosen.is_some() {
+            out.push((num(t)?, num(mask)? as u8));
+        }
+    }
+    Ok(out)
+}
+
+/// Reads `first_plan.csv` (`t,mask`).
+pub fn read_first_plan(path: &Path) -> Result<Vec<(f64, u8)>, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    text.lines()
+        .skip(1)
+        .map(|l| {
+            let (t, m) = l.split_once(',').ok_or_else(|| format!("{}: bad row `{l}`", path.display()))?;
+            Ok((t.parse().map_err(|e| format!("{}: {e}", path.display()))?, m.parse().map_err(|e| format!("{}: {e}", path.display()))?))
+        })
+        .collect()
+}
+
+/// Exports `dir/run.mcap` with `record export` and keeps `dir/trace.csv` and, with a push at
+/// `push_at_s`, `dir/first_plan.csv`.
+pub fn export_trace(bin_dir: &Path, dir: &Path, push_at_s: Option<f64>) -> Result<(), String> {
     let mcap = dir.join("run.mcap");
     if !mcap.is_file() {
         return Err(format!("{} does not exist", mcap.display()));
@@ -106,6 +147,14 @@ pub fn export_trace(bin_dir: &Path, dir: &Path) -> Result<(), String> {
     let text = std::fs::read_to_string(csv_dir.join("ground_truth.csv")).map_err(|e| format!("ground_truth.csv: {e}"))?;
     let samples = parse_ground_truth(&text, DECIMATION)?;
     std::fs::write(dir.join("trace.csv"), to_csv(&samples)).map_err(|e| e.to_string())?;
+    if let Some(at) = push_at_s {
+        // Plans are optional (a run without a planner has none).
+        if let Ok(text) = std::fs::read_to_string(csv_dir.join("trajectory_knots.csv")) {
+            let plan = first_plan_after(&text, at)?;
+            let rows: String = plan.iter().map(|(t, m)| format!("{t},{m}\n")).collect();
+            std::fs::write(dir.join("first_plan.csv"), format!("t,mask\n{rows}")).map_err(|e| e.to_string())?;
+        }
+    }
     let _ = std::fs::remove_dir_all(&csv_dir);
     Ok(())
 }
@@ -113,6 +162,20 @@ pub fn export_trace(bin_dir: &Path, dir: &Path) -> Result<(), String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_first_final_plan_at_or_after_the_push_is_picked_whole() {
+        let text = "trajectory_id,final_plan,t0_robot_s,knot,t_robot_s,contact_mask,px,py,pz\n\
+                    4,1,0.6,0,0.6,9,0,0,0\n4,1,0.6,1,0.61,9,0,0,0\n\
+                    5,0,0.61,0,0.61,1,0,0,0\n5,0,0.61,1,0.62,1,0,0,0\n\
+                    6,1,0.61,0,0.61,8,0,0,0\n6,1,0.61,1,0.62,10,0,0,0\n\
+                    7,1,0.62,0,0.62,15,0,0,0\n";
+        // Plan 4 starts before the push, plan 5 is an intermediate iterate: plan 6.
+        assert_eq!(first_plan_after(text, 0.601).unwrap(), [(0.61, 8), (0.62, 10)]);
+        assert_eq!(first_plan_after(text, 0.6).unwrap(), [(0.6, 9), (0.61, 9)]);
+        assert!(first_plan_after(text, 1.0).unwrap().is_empty());
+        assert!(first_plan_after("trajectory_id,t0_robot_s\n", 0.0).unwrap_err().contains("final_plan"));
+    }
 
     #[test]
     fn the_ground_truth_columns_are_found_by_name_and_round_trip() {

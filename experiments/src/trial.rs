@@ -329,7 +329,7 @@ pub fn run_trial(spec: &TrialSpec, paths: &Paths, dir: &Path) -> Result<TrialRow
         .find_map(|l| serde_json::from_str(l).ok().filter(|v: &serde_json::Value| v.is_object()))
         .ok_or_else(|| format!("launch exited with {status} and printed no JSON summary (see {}/launch.log)", dir.display()))?;
     let result = TrialResult::from_launch_summary(&summary).map_err(|e| format!("{e} (see {}/launch.log)", dir.display()))?;
-    if let Err(e) = crate::trace::export_trace(&paths.bin_dir, dir) {
+    if let Err(e) = crate::trace::export_trace(&paths.bin_dir, dir, spec.push_at_s) {
         eprintln!("experiments: {}: no trace for the plots: {e}", dir.display());
     }
     Ok(TrialRow { id: spec.id(), spec: spec.clone(), result, dir: dir.display().to_string(), wall_s, launch: summary })
