@@ -279,14 +279,15 @@ fn gait_panel(
         .margin(8)
         .x_label_area_size(30)
         .y_label_area_size(130)
-        .build_cartesian_2d(x0..x1, 0.0..n_rows as f64)?;
+        .build_cartesian_2d(x0..x1, -0.5..n_rows as f64 - 0.5)?;
     chart
         .configure_mesh()
         .x_desc("robot time [s]")
         .y_labels(n_rows)
         .y_label_formatter(&|y| {
-            let row = n_rows as f64 - y - 0.5;
-            if (row - row.round()).abs() < 0.05 && row >= 0.0 && (row.round() as usize) < n_rows {
+            // Row centres are the integers, the top row highest.
+            let row = n_rows as f64 - 1.0 - y;
+            if (row - row.round()).abs() < 0.05 && row > -0.5 && (row.round() as usize) < n_rows {
                 label(row.round() as usize)
             } else {
                 String::new()
@@ -294,7 +295,7 @@ fn gait_panel(
         })
         .disable_y_mesh()
         .draw()?;
-    let y_of = |row: usize| (n_rows - row - 1) as f64;
+    let y_of = |row: usize| (n_rows - row - 1) as f64 - 0.5;
     let bars = |knots: &[(f64, u8)], leg: usize, row: usize, colour: RGBColor| -> Vec<Rectangle<(f64, f64)>> {
         knots
             .windows(2)
