@@ -215,7 +215,12 @@ pub fn write_report(dirs: &[SweepDir], notes: Option<&str>, out: &Path) -> Resul
         md += &sweeps_text(&in_table);
         let mut plots = Vec::new();
         for d in &in_table {
-            plots.extend(copy_plots(&d.dir, &base.join("plots").join(table.name())));
+            // Sweeps of one table (e.g. lock-step and real time) draw plots of the same names.
+            let mut to = base.join("plots").join(table.name());
+            if in_table.len() > 1 {
+                to = to.join(d.dir.file_name().unwrap_or_default());
+            }
+            plots.extend(copy_plots(&d.dir, &to));
         }
         if !plots.is_empty() {
             md += "\nPlots: ";
@@ -273,6 +278,15 @@ mod tests {
         assert!(md.contains("[lateral_1p5.svg](plots/table2/lateral_1p5.svg)") && base.join("doc/plots/table2/lateral_1p5.svg").is_file(), "{md}");
         assert!(md.contains("## Table III — motor block while walking\n\nNot run yet."), "{md}");
         assert!(md.contains("HiLQR MPC: **not yet run**"), "{md}");
+        // A second sweep of the same table (its own plots of the same names): each keeps its own.
+        let rt = base.join("out/table2_rt");
+        std::fs::create_dir_all(rt.join("plots")).unwrap();
+        std::fs::write(rt.join("plots/lateral_1p5.svg"), "<svg id='rt'/>").unwrap();
+        let mut store = Store::open(&rt.join("trials.jsonl")).unwrap();
+        store.append(row(&push(Controller::ConvexMpc, 1.5, 0.601), false, 0.3)).unwrap();
+        let md = write_report(&[SweepDir::read(&sweep).unwrap(), SweepDir::read(&rt).unwrap()], None, &out).unwrap();
+        assert!(md.contains("(plots/table2/table2/lateral_1p5.svg)") && md.contains("(plots/table2/table2_rt/lateral_1p5.svg)"), "{md}");
+        assert_eq!(std::fs::read_to_string(base.join("doc/plots/table2/table2_rt/lateral_1p5.svg")).unwrap(), "<svg id='rt'/>");
         assert!(SweepDir::read(&base.join("nosuch")).is_err());
         std::fs::remove_dir_all(&base).unwrap();
     }
