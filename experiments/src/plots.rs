@@ -105,19 +105,24 @@ fn panel(
     Ok(())
 }
 
+/// The push speeds of `rows`, ascending, each with its push times, ascending.
+fn pushes(rows: &[&TrialRow]) -> Vec<(f64, Vec<f64>)> {
+    let sorted = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v.dedup();
+        v
+    };
+    let speeds = sorted(rows.iter().filter_map(|r| r.spec.push_mps).collect());
+    speeds.into_iter().map(|v| (v, sorted(rows.iter().filter(|r| r.spec.push_mps == Some(v)).filter_map(|r| r.spec.push_at_s).collect()))).collect()
+}
+
 /// Table II plots: one page per push speed, one panel per push time (lateral position from the
 /// start against time, one curve per controller, and the unpushed gait reference's as
 /// "nominal" as in the paper's figures). Returns the files written.
 pub fn table2_plots(rows: &[&TrialRow], nominal: Option<&[(f64, f64)]>, out: &Path) -> PlotResult<Vec<PathBuf>> {
     std::fs::create_dir_all(out)?;
-    let mut speeds: Vec<f64> = rows.iter().filter_map(|r| r.spec.push_mps).collect();
-    speeds.sort_by(f64::total_cmp);
-    speeds.dedup();
     let mut files = Vec::new();
-    for v in speeds {
-        let mut times: Vec<f64> = rows.iter().filter(|r| r.spec.push_mps == Some(v)).filter_map(|r| r.spec.push_at_s).collect();
-        times.sort_by(f64::total_cmp);
-        times.dedup();
+    for (v, times) in pushes(rows) {
         let path = out.join(format!("lateral_{}.svg", speed(v).replace('.', "p")));
         files.push(path.clone());
         let root = SVGBackend::new(&path, (1000, 240 * times.len().max(1) as u32)).into_drawing_area();
@@ -214,14 +219,8 @@ pub fn reference_masks(reference_json: &str) -> Result<Vec<(f64, u8)>, String> {
 /// files written (none without plans).
 pub fn gait_plots(rows: &[&TrialRow], reference: &[(f64, u8)], out: &Path) -> PlotResult<Vec<PathBuf>> {
     std::fs::create_dir_all(out)?;
-    let mut speeds: Vec<f64> = rows.iter().filter_map(|r| r.spec.push_mps).collect();
-    speeds.sort_by(f64::total_cmp);
-    speeds.dedup();
     let mut files = Vec::new();
-    for v in speeds {
-        let mut times: Vec<f64> = rows.iter().filter(|r| r.spec.push_mps == Some(v)).filter_map(|r| r.spec.push_at_s).collect();
-        times.sort_by(f64::total_cmp);
-        times.dedup();
+    for (v, times) in pushes(rows) {
         // Per push time: the controllers' first plans.
         let panels: Vec<(f64, Vec<(Controller, Vec<(f64, u8)>)>)> = times
             .iter()
