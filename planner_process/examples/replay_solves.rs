@@ -11,9 +11,12 @@
 //! `--set key=value` overrides one top-level setting of the file (e.g. `lock-step-iterations=20`).
 //! A solve's line: robot time, status, iterations, cost, transitions of the plan and the
 //! recorded planner's cost for the same state when the recording has it. `--detail` times add
-//! the iteration history and the final plan's cost by term and by knot.
+//! the iteration history with each line search's candidates (cost against step size, the
+//! paper's Fig. 2; in `--json` under the solve's `history`) and the final plan's cost by term
+//! and by knot.
 
 use dynamics::StanceSet;
+use hilqr::rollout::Candidate;
 use msgs::{EstimatedState, Trajectory};
 use planner::{Mpc, A1};
 use planner_process::{Clock, PlannerConfig};
@@ -29,11 +32,13 @@ struct Args {
     detail: Vec<f64>,
     set: Vec<String>,
     json: bool,
+    reproduce: bool,
 }
 
 fn parse() -> Result<Args, String> {
     let mut it = std::env::args().skip(1);
-    let mut a = Args { recording: PathBuf::new(), config: None, gait: None, until: f64::INFINITY, detail: Vec::new(), set: Vec::new(), json: false };
+    let mut a =
+        Args { recording: PathBuf::new(), config: None, gait: None, until: f64::INFINITY, detail: Vec::new(), set: Vec::new(), json: false, reproduce: false };
     let value = |name: &str, it: &mut dyn Iterator<Item = String>| it.next().ok_or(format!("{name} needs a value"));
     while let Some(arg) = it.next() {
         match arg.as_str() {
@@ -47,6 +52,7 @@ fn parse() -> Result<Args, String> {
             }
             "--set" => a.set.push(value("--set", &mut it)?),
             "--json" => a.json = true,
+            "--reproduce" => a.reproduce = true,
             s if s.starts_with("--") => return Err(format!("unknown option {s}")),
             s => a.recording = s.into(),
         }
@@ -87,6 +93,7 @@ fn main() {
     let a1 = A1::a1().expect("model");
     let settings = cfg.mpc_settings(Clock::LockStep).expect("settings");
     let pool = planner_process::worker::thread_pool(cfg.threads, &cfg.cores).expect("pool");
+    let pool_for_check = pool.clone();
     let mut mpc = match &cfg.gait_reference {
         Some(p) => {
             let gait = planner_process::gait::load(p, settings.problem.dt).unwrap_or_else(|e| {
@@ -135,6 +142,11 @@ fn main() {
         ));
         if args.detail.iter().any(|d| (d - t).abs() < 5e-4) {
             detail(&mpc, &report);
+            if args.reproduce {
+                reproduce(&mut mpc, &pool_for_check);
+            }
+            let row = rows.pop().expect("this solve's row");
+            rows.push(format!("{},\"history\":{}}}", &row[..row.len() - 1], history_json(&report)));
         }
     }
     if args.json {
@@ -142,11 +154,110 @@ fn main() {
     }
 }
 
+/// Rolls the final iterate out again at α = 0 — with the gains of a fresh backward pass at it
+/// (the line search's α = 0 candidate) and with zero gains (its recorded inputs open loop) —
+/// and says where each departs from the iterate. A consistent rollout reproduces it exactly;
+/// the departure is what no step size of the next line search can improve on. (This changes
+/// the MPC's gains: the solves after it are no longer the recorded planner's.)
+fn reproduce(mpc: &mut Mpc, pool: &std::sync::Arc<rayon::ThreadPool>) {
+    use hilqr::rollout::{BatchRollout, PolicyBatch, PolicyScratch, RolloutShape, RolloutSlot, RolloutSpec};
+    use hilqr::HybridSystem;
+    let solver = &mut mpc.problem.solver;
+    if let Err(e) = solver.compute_gains() {
+        println!("  reproduce: no gains ({e})");
+        return;
+    }
+    let traj = solver.trajectory().clone();
+    let fresh = solver.gains().clone();
+    let mut zero = fresh.clone();
+    zero.K.iter_mut().for_each(|k| k.fill(0.0));
+    let st = solver.settings;
+    let engine = solver.rollout_engine();
+    let sys = &solver.system;
+    let n = traj.horizon();
+    let shape = RolloutShape { knots: n, substeps: st.substeps, max_events_per_step: 16, forces_per_knot: engine.forces_per_knot() };
+    let spec = RolloutSpec { t0: traj.t0, dt: traj.dt, substeps: st.substeps, x0: traj.xs[0], mode0: traj.modes[0] };
+    for (name, gains) in [("fresh gains", &fresh), ("zero gains", &zero)] {
+        let candidates = [Candidate::Step(0.0)];
+        let mut slots = vec![RolloutSlot::new(&shape, PolicyScratch::new(sys.create_data(), 64, n), engine.create_workspace(&shape), traj.modes[0])];
+        let batch = PolicyBatch {
+            system: sys,
+            integrator: &st.integrator,
+            rule: st.extension,
+            iterate: (&traj, gains, 999_999),
+            reference: None,
+            candidates: &candidates,
+        };
+        engine.rollout_batch(Some(pool), &spec, &batch, &mut slots);
+        let cost = hilqr::solver::forward::rollout_cost(&solver.cost, &mut slots[0].buffer);
+        let out = &slots[0].buffer.traj;
+        let dev: Vec<f64> = (0..=n).map(|k| sys.difference(&traj.xs[k], &out.xs[k]).norm()).collect();
+        let first = dev.iter().position(|&d| d > 1e-9);
+        println!(
+            "  reproduce ({name}): {:?}, cost {cost:.2} (iterate {:.2}), first knot off by > 1e-9: {first:?}, max ‖x ⊖ x_iterate‖ {:.3e}, modes equal at {} of {} knots",
+            slots[0].status.as_ref().map(|_| "ok"),
+            traj.cost,
+            dev.iter().cloned().fold(0.0, f64::max),
+            (0..n).filter(|&k| out.modes[k] == traj.modes[k]).count(),
+            n
+        );
+        if let Some(k0) = first {
+            let ks: Vec<String> = (k0..=n).step_by(((n - k0) / 8).max(1)).map(|k| format!("{k}:{:.1e}", dev[k])).collect();
+            println!("    deviation by knot: {}", ks.join(" "));
+        }
+    }
+}
+
+/// The iteration history with every line-search candidate, as JSON.
+fn history_json(report: &hilqr::solver::SolveReport<StanceSet>) -> String {
+    let num = |x: f64| if x.is_finite() { x.to_string() } else { "null".into() };
+    let iterations: Vec<String> = report
+        .history
+        .iter()
+        .map(|h| {
+            let candidates: Vec<String> = h
+                .line_search
+                .as_slice()
+                .iter()
+                .map(|o| {
+                    let alpha = match o.candidate {
+                        Candidate::Step(a) => a.to_string(),
+                        Candidate::Reference => "\"reference\"".into(),
+                    };
+                    format!("{{\"alpha\":{alpha},\"cost\":{},\"expected_reduction\":{},\"accepted\":{}}}", num(o.cost), num(o.expected), o.accepted)
+                })
+                .collect();
+            format!(
+                "{{\"iteration\":{},\"cost\":{},\"alpha\":{},\"mu\":{},\"candidates\":[{}]}}",
+                h.iteration,
+                num(h.cost),
+                num(h.alpha),
+                num(h.mu),
+                candidates.join(",")
+            )
+        })
+        .collect();
+    format!("[{}]", iterations.join(","))
+}
+
 fn detail(mpc: &Mpc, report: &hilqr::solver::SolveReport<StanceSet>) {
     println!("  history (iteration, cost, δJ, α, μ, modes):");
     for h in &report.history {
         let modes: Vec<String> = h.modes.as_slice().iter().map(|m| format!("{:04b}", m.0)).collect();
         println!("    {:2} {:10.2} {:10.3e} {:.4} {:.1e} {}", h.iteration, h.cost, h.dj, h.alpha, h.mu, modes.join(" "));
+        // The line search of this iteration (the paper's Fig. 2): each candidate's cost.
+        for o in h.line_search.as_slice() {
+            let name = match o.candidate {
+                Candidate::Step(a) => format!("α {a:.3e}"),
+                Candidate::Reference => "reference".into(),
+            };
+            println!(
+                "         {name:>11}  cost {:10.2}  expected reduction {:10.3e}  {}",
+                o.cost,
+                o.expected,
+                if o.accepted { "accepted" } else { "rejected" }
+            );
+        }
     }
     let solver = &mpc.problem.solver;
     let buf = solver.reference_rollout();

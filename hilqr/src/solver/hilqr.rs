@@ -7,7 +7,7 @@ use super::line_search::LineSearchOutcome;
 use super::linearize::{linearize_step, PreEventMap};
 use super::realtime::{CancelToken, ImprovedIterate, IterateCallback};
 use super::settings::{LineSearchMode, SolverSettings};
-use super::{IterationRecord, ModeSequence, SolveReport, SolveStatus, SolverError};
+use super::{IterationRecord, LineSearchRecord, ModeSequence, SolveReport, SolveStatus, SolverError};
 use crate::cost::Cost;
 use crate::integrator::StepMethod;
 use crate::rollout::{BatchRollout, Candidate, EventDrivenRollout, PolicyBatch, PolicyScratch, RolloutBuffer, RolloutShape, RolloutSlot, RolloutSpec};
@@ -63,6 +63,8 @@ where
     /// K_k tracks knot k); false after a new reference was swapped in, whose own rollout
     /// applied `gains.K[reference.gain_knots[k]]`.
     gains_at_reference: bool,
+    /// What the current iteration's line search has scored so far.
+    pub(super) line_search_log: LineSearchRecord,
 }
 
 impl<S, C, const NX: usize, const NDX: usize, const NU: usize> Solver<S, C, NX, NDX, NU, EventDrivenRollout>
@@ -100,9 +102,7 @@ where
             return Err(SolverError::Settings("substeps must be ≥ 1"));
         }
         let mut data = system.create_data();
-        if settings.integrator.method == StepMethod::Exact
-            && system.exact_flow(&mut data, mode, t0, &State::zeros(), &Input::zeros(), dt, None).is_none()
-        {
+        if settings.integrator.method == StepMethod::Exact && system.exact_flow(&mut data, mode, t0, &State::zeros(), &Input::zeros(), dt, None).is_none() {
             return Err(SolverError::NoExactFlow);
         }
         let me = settings.integrator.max_events_per_step;
@@ -119,6 +119,7 @@ where
             mode0: mode,
             slots: Vec::new(),
             candidates: Vec::with_capacity(settings.line_search.max_tries + 2),
+            line_search_log: LineSearchRecord::EMPTY,
             reference_candidate: ReferenceCandidate { traj: Trajectory::new(n, t0, dt, mode, me), gains: Gains::new(n), enabled: false },
             generation: 0,
             pool: None,
@@ -291,7 +292,17 @@ where
         let mut mu = reg.mu_init;
         let mut mu_step = 1.0f64;
         loop {
-            match backward::backward_pass_with_forces(&self.cost, &self.reference.traj, &self.reference.contact_forces, self.reference.forces_per_knot, &self.a, &self.b, &self.pre_maps, mu, &mut self.gains) {
+            match backward::backward_pass_with_forces(
+                &self.cost,
+                &self.reference.traj,
+                &self.reference.contact_forces,
+                self.reference.forces_per_knot,
+                &self.a,
+                &self.b,
+                &self.pre_maps,
+                mu,
+                &mut self.gains,
+            ) {
                 Ok(r) => {
                     self.gains_at_reference = true;
                     return Ok(r);
@@ -390,6 +401,7 @@ where
             candidate: None,
             mu,
             modes: ModeSequence::from_trajectory(&self.reference.traj),
+            line_search: LineSearchRecord::EMPTY,
             wall_time: start.elapsed(),
         });
         self.linearize_reference();
@@ -402,9 +414,20 @@ where
                 return self.report(status, iteration, dj, mu, start);
             }
             iteration += 1;
+            self.line_search_log = LineSearchRecord::EMPTY;
             // Backward pass, raising μ until Q_uu + μI is positive definite.
             let red = loop {
-                match backward::backward_pass_with_forces(&self.cost, &self.reference.traj, &self.reference.contact_forces, self.reference.forces_per_knot, &self.a, &self.b, &self.pre_maps, mu, &mut self.gains) {
+                match backward::backward_pass_with_forces(
+                    &self.cost,
+                    &self.reference.traj,
+                    &self.reference.contact_forces,
+                    self.reference.forces_per_knot,
+                    &self.a,
+                    &self.b,
+                    &self.pre_maps,
+                    mu,
+                    &mut self.gains,
+                ) {
                     Ok(r) => {
                         self.gains_at_reference = true;
                         break Some(r);
@@ -485,6 +508,7 @@ where
                 candidate,
                 mu,
                 modes: ModeSequence::from_trajectory(&self.reference.traj),
+                line_search: self.line_search_log,
                 wall_time: start.elapsed(),
             });
         }

@@ -18,7 +18,7 @@
 use super::backward::ExpectedReduction;
 use super::forward::rollout_cost;
 use super::settings::LineSearchSelection;
-use super::{Solver, SolveStatus};
+use super::{CandidateOutcome, SolveStatus, Solver};
 use crate::cost::Cost;
 use crate::rollout::{BatchRollout, Candidate, LinearPolicy, RolloutSpec};
 use crate::system::HybridSystem;
@@ -75,11 +75,11 @@ where
             };
             let slot = &mut self.slots[0];
             slot.status = self.rollout.rollout(&spec, &policy, &mut slot.policy_scratch, &mut slot.workspace, &mut slot.buffer);
-            if slot.status.is_ok() {
-                let c = rollout_cost(&self.cost, &mut slot.buffer);
-                if accepts(self.reference.traj.cost, c, -red.at(alpha), ls.accept_ratio) {
-                    return LineSearchOutcome::Accepted { slot: 0, candidate: Candidate::Step(alpha) };
-                }
+            let (cost, expected) = if slot.status.is_ok() { (rollout_cost(&self.cost, &mut slot.buffer), -red.at(alpha)) } else { (f64::NAN, -red.at(alpha)) };
+            let accepted = slot.status.is_ok() && accepts(self.reference.traj.cost, cost, expected, ls.accept_ratio);
+            self.line_search_log.push(CandidateOutcome { candidate: Candidate::Step(alpha), cost, expected, accepted });
+            if accepted {
+                return LineSearchOutcome::Accepted { slot: 0, candidate: Candidate::Step(alpha) };
             }
             alpha *= ls.alpha_factor;
         }
@@ -134,16 +134,20 @@ where
         self.rollout_candidates();
         let mut best: Option<(usize, f64)> = None;
         for i in 0..self.candidates.len() {
-            let slot = &mut self.slots[i];
-            if slot.status.is_err() {
-                continue;
-            }
-            let c = rollout_cost(&self.cost, &mut slot.buffer);
-            let expected = match self.candidates[i] {
+            let candidate = self.candidates[i];
+            let expected = match candidate {
                 Candidate::Step(a) => -red.at(a),
                 Candidate::Reference => 0.0,
             };
-            if accepts(self.reference.traj.cost, c, expected, ls.accept_ratio) && best.is_none_or(|(_, b)| c < b) {
+            let slot = &mut self.slots[i];
+            if slot.status.is_err() {
+                self.line_search_log.push(CandidateOutcome { candidate, cost: f64::NAN, expected, accepted: false });
+                continue;
+            }
+            let c = rollout_cost(&self.cost, &mut slot.buffer);
+            let accepted = accepts(self.reference.traj.cost, c, expected, ls.accept_ratio);
+            self.line_search_log.push(CandidateOutcome { candidate, cost: c, expected, accepted });
+            if accepted && best.is_none_or(|(_, b)| c < b) {
                 best = Some((i, c));
                 if ls.selection == LineSearchSelection::FirstAccepted {
                     break;

@@ -81,6 +81,49 @@ impl<M: Copy> ModeSequence<M> {
     }
 }
 
+/// One candidate a line search rolled out and scored.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CandidateOutcome {
+    /// The candidate.
+    pub candidate: Candidate,
+    /// Its cost J; NaN when its rollout failed.
+    pub cost: f64,
+    /// The reduction the backward pass expected of it, −δJ(α) (0 for α = 0 and the reference).
+    pub expected: f64,
+    /// Whether it passed the acceptance test (it may still lose to a cheaper one).
+    pub accepted: bool,
+}
+
+/// The candidates of one iteration's line search in the order they were scored: the cost
+/// against step size of the paper's Fig. 2. Fixed size (the first 16 are kept), so that
+/// recording it allocates nothing.
+#[derive(Clone, Copy, Debug)]
+pub struct LineSearchRecord {
+    entries: [CandidateOutcome; 16],
+    len: usize,
+    /// Candidates scored (may exceed the 16 stored).
+    pub scored: usize,
+}
+
+impl LineSearchRecord {
+    /// No candidate (the seed, a converged iteration).
+    pub const EMPTY: Self =
+        Self { entries: [CandidateOutcome { candidate: Candidate::Reference, cost: f64::NAN, expected: 0.0, accepted: false }; 16], len: 0, scored: 0 };
+
+    pub(crate) fn push(&mut self, outcome: CandidateOutcome) {
+        self.scored += 1;
+        if self.len < self.entries.len() {
+            self.entries[self.len] = outcome;
+            self.len += 1;
+        }
+    }
+
+    /// The stored candidates.
+    pub fn as_slice(&self) -> &[CandidateOutcome] {
+        &self.entries[..self.len]
+    }
+}
+
 /// One iteration's record.
 #[derive(Clone, Copy, Debug)]
 pub struct IterationRecord<M> {
@@ -98,6 +141,8 @@ pub struct IterationRecord<M> {
     pub mu: f64,
     /// Mode sequence of the iterate.
     pub modes: ModeSequence<M>,
+    /// What this iteration's line search rolled out (empty for the seed and at convergence).
+    pub line_search: LineSearchRecord,
     /// Wall time since the start of the solve.
     pub wall_time: Duration,
 }
@@ -156,4 +201,3 @@ pub enum SolverError {
         knot: usize,
     },
 }
-

@@ -97,8 +97,7 @@ pub struct ImprovedIterate<'a, M, const NX: usize, const NDX: usize, const NU: u
 
 /// The per-iterate hook: called on the solver's thread, so it should be quick (copy into a
 /// preallocated buffer or a message, then return).
-pub type IterateCallback<M, const NX: usize, const NDX: usize, const NU: usize> =
-    Box<dyn for<'a> FnMut(&ImprovedIterate<'a, M, NX, NDX, NU>) + Send>;
+pub type IterateCallback<M, const NX: usize, const NDX: usize, const NU: usize> = Box<dyn for<'a> FnMut(&ImprovedIterate<'a, M, NX, NDX, NU>) + Send>;
 
 /// An owned copy of an improved iterate, for [`channel_callback`].
 #[derive(Clone, Debug)]
