@@ -24,32 +24,42 @@ pub struct Trajectory<M, const NX: usize, const NU: usize> {
     /// Total cost J of the trajectory.
     pub cost: f64,
     /// What a rollout with substeps really did inside each step: the state at the start of
-    /// substep j of step k and the input the policy gave there, at index k·m + j (m =
-    /// [`SubstepTrace::substeps`]). Empty unless the engine records it.
-    pub trace: SubstepTrace<NX, NU>,
+    /// substep j of step k, its mode and the input the policy gave there, at index k·m + j
+    /// (m = [`SubstepTrace::substeps`]). Empty unless the engine records it.
+    pub trace: SubstepTrace<M, NX, NU>,
 }
 
 /// The substep states and inputs of a rollout (see [`Trajectory::trace`]). A policy that
 /// follows this trajectory compares against these states and starts from these inputs at
 /// every substep, so that its α = 0 rollout reproduces the trajectory exactly, where
 /// interpolating between knots would not.
-#[derive(Clone, Debug, Default)]
-pub struct SubstepTrace<const NX: usize, const NU: usize> {
+#[derive(Clone, Debug)]
+pub struct SubstepTrace<M, const NX: usize, const NU: usize> {
     /// Substeps per step m (0: no trace).
     pub substeps: usize,
     /// State at the start of each substep, N·m entries.
     pub xs: Vec<State<NX>>,
+    /// Mode in which the policy was evaluated at each substep (after the events of the step
+    /// before it), N·m entries.
+    pub modes: Vec<M>,
     /// Input of each substep, N·m entries.
     pub us: Vec<Input<NU>>,
 }
 
-impl<const NX: usize, const NU: usize> SubstepTrace<NX, NU> {
+impl<M, const NX: usize, const NU: usize> Default for SubstepTrace<M, NX, NU> {
+    fn default() -> Self {
+        Self { substeps: 0, xs: Vec::new(), modes: Vec::new(), us: Vec::new() }
+    }
+}
+
+impl<M: Copy + PartialEq, const NX: usize, const NU: usize> SubstepTrace<M, NX, NU> {
     /// The trace of step k, substep j, if it was recorded for a step starting at `x_k`
     /// (a trajectory edited after its rollout — shifted, refilled from a target — has
-    /// knots the trace no longer matches, which then fall back to the knot data).
-    pub fn at(&self, k: usize, j: usize, x_k: &State<NX>) -> Option<(&State<NX>, &Input<NU>)> {
+    /// knots the trace no longer matches, which then fall back to the knot data), and if the
+    /// trajectory was in `mode` there: a rollout in another mode follows an extension.
+    pub fn at(&self, k: usize, j: usize, x_k: &State<NX>, mode: M) -> Option<(&State<NX>, &Input<NU>)> {
         let m = self.substeps;
-        if m == 0 || j >= m || (k + 1) * m > self.xs.len() || self.xs[k * m] != *x_k {
+        if m == 0 || j >= m || (k + 1) * m > self.xs.len() || self.xs[k * m] != *x_k || self.modes[k * m + j] != mode {
             return None;
         }
         Some((&self.xs[k * m + j], &self.us[k * m + j]))
@@ -75,7 +85,13 @@ impl<M: Copy, const NX: usize, const NU: usize> Trajectory<M, NX, NU> {
     /// when a rollout buffer is allocated.
     pub fn reserve_trace(&mut self, substeps: usize) {
         let len = if substeps > 1 { self.horizon() * substeps } else { 0 };
-        self.trace = SubstepTrace { substeps: if substeps > 1 { substeps } else { 0 }, xs: vec![State::zeros(); len], us: vec![Input::zeros(); len] };
+        let mode = self.modes[0];
+        self.trace = SubstepTrace {
+            substeps: if substeps > 1 { substeps } else { 0 },
+            xs: vec![State::zeros(); len],
+            modes: vec![mode; len],
+            us: vec![Input::zeros(); len],
+        };
     }
     /// Number of steps N.
     pub fn horizon(&self) -> usize {

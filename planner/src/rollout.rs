@@ -269,7 +269,7 @@ impl BatchRollout<StanceSet, NX, NDX, NUM_MOTORS> for SimRollout {
                     out.gain_knots[k] = p.gain_knot;
                     held = *command;
                 }
-                out.record_substep(k, j, &x, &p.u);
+                out.record_substep(k, j, &x, mode, &p.u);
             };
             ws.sim.run(0, &ws.start, &mut apply).map_err(|_| RolloutError::Engine { knot: 0, what: "invalid start state" })?;
         }

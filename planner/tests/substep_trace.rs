@@ -10,8 +10,9 @@ use planner::{ProblemSettings, TrackingProblem, A1};
 use robot::NQ;
 use std::sync::Arc;
 
-#[test]
-fn the_zero_step_candidate_reproduces_the_iterate_at_every_knot() {
+/// Solves from the stand with a lateral base velocity, then rolls the iterate out at α = 0
+/// with fresh gains; returns the iterate's events and the knots the rollout missed.
+fn zero_step_misses(lateral_velocity: f64) -> (usize, Vec<usize>) {
     let a1 = A1::a1().unwrap();
     let pool = Arc::new(rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap());
     let mut settings = ProblemSettings { max_iterations: 2, ..ProblemSettings::default() };
@@ -19,7 +20,7 @@ fn the_zero_step_candidate_reproduces_the_iterate_at_every_knot() {
     settings.rollout.motor_split = false;
     let mut p = TrackingProblem::stand(&a1, &settings, Some(Arc::clone(&pool))).unwrap();
     let mut x0 = p.stand.x;
-    x0[NQ + 1] = 0.3;
+    x0[NQ + 1] = lateral_velocity;
     p.solve(&x0, StanceSet::ALL4).unwrap();
     p.solver.compute_gains().unwrap(); // new gains, different from those that made the iterate
     let traj = p.solver.trajectory().clone();
@@ -31,11 +32,29 @@ fn the_zero_step_candidate_reproduces_the_iterate_at_every_knot() {
     let shape = RolloutShape { knots: n, substeps: st.substeps, max_events_per_step: 16, forces_per_knot: engine.forces_per_knot() };
     let mut slots = vec![RolloutSlot::new(&shape, PolicyScratch::new(a1.create_data(), 64, n), engine.create_workspace(&shape), StanceSet::ALL4)];
     let candidates = [Candidate::Step(0.0)];
-    let batch = PolicyBatch { system: &a1, integrator: &st.integrator, rule: st.extension, iterate: (&traj, &gains, 7), reference: None, candidates: &candidates };
+    let batch =
+        PolicyBatch { system: &a1, integrator: &st.integrator, rule: st.extension, iterate: (&traj, &gains, 7), reference: None, candidates: &candidates };
     let spec = RolloutSpec { t0: 0.0, dt: traj.dt, substeps: st.substeps, x0, mode0: StanceSet::ALL4 };
     engine.rollout_batch(Some(&pool), &spec, &batch, &mut slots);
+    assert!(slots[0].status.is_ok());
     let out = &slots[0].buffer.traj;
-    for k in 0..=n {
-        assert_eq!(out.xs[k], traj.xs[k], "knot {k}");
-    }
+    ((0..n).map(|k| traj.events[k].len()).sum(), (0..=n).filter(|&k| out.xs[k] != traj.xs[k]).collect())
+}
+
+#[test]
+fn the_zero_step_candidate_reproduces_the_iterate_at_every_knot() {
+    let (_, missed) = zero_step_misses(0.3);
+    assert!(missed.is_empty(), "knots not reproduced: {missed:?}");
+}
+
+/// Inside a step with a contact change the rollout is in the iterate's post-event mode, which
+/// the by-mode extension rule alone would follow on an extension (another state and input):
+/// then the α = 0 rollout left the iterate at the first knot with an event, and no small step
+/// could be accepted (a walking solve after a 1.5 m/s push: the α = 0 candidate 10 % above the
+/// iterate, `replay_solves --reproduce`).
+#[test]
+fn the_zero_step_candidate_reproduces_an_iterate_with_contact_changes() {
+    let (events, missed) = zero_step_misses(0.6);
+    assert!(events > 0, "the iterate changes contact");
+    assert!(missed.is_empty(), "knots not reproduced: {missed:?} ({events} events)");
 }

@@ -53,7 +53,7 @@ where
                     out.traj.us[k] = u;
                     out.gain_knots[k] = p.gain_knot;
                 }
-                out.record_substep(k, j, &x, &u);
+                out.record_substep(k, j, &x, mode, &u);
                 let before = out.traj.events[k].len();
                 let len = if m == 1 { spec.dt } else { h };
                 let (x1, m1) = step(policy.system, &mut scratch.data, policy.integrator, mode, t, &x, &u, len, &mut out.traj.events[k])?;

@@ -139,13 +139,14 @@ impl<M: Copy, const NX: usize, const NU: usize> RolloutBuffer<M, NX, NU> {
         self.traj.events[k].clear();
         self.event_substeps[k].clear();
     }
-    /// Records the state at the start of substep j of knot k and the policy's input there
-    /// (into `traj.trace`, when it was sized for substeps).
-    pub fn record_substep(&mut self, k: usize, j: usize, x: &State<NX>, u: &crate::system::Input<NU>) {
+    /// Records the state at the start of substep j of knot k, the mode the policy was
+    /// evaluated in and its input there (into `traj.trace`, when it was sized for substeps).
+    pub fn record_substep(&mut self, k: usize, j: usize, x: &State<NX>, mode: M, u: &crate::system::Input<NU>) {
         let t = &mut self.traj.trace;
         let i = k * t.substeps + j;
         if t.substeps > 1 && i < t.xs.len() {
             t.xs[i] = *x;
+            t.modes[i] = mode;
             t.us[i] = *u;
         }
     }

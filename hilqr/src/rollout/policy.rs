@@ -89,8 +89,9 @@ where
         }
     }
 
-    /// û at one substep. Between knots the base's recorded substep state and input are used
-    /// when the base has a [`crate::trajectory::SubstepTrace`] for this substep count;
+    /// û at one substep. The base's recorded substep state and input are used when the base
+    /// has a [`crate::trajectory::SubstepTrace`] for this substep count and was in the
+    /// rollout's mode at that substep (with step k's gains, also after an event inside step k);
     /// otherwise the base state is interpolated on the manifold along the base's own step when
     /// that step has no event and no extension is in use, or the knot's (or the extension's)
     /// state is held.
@@ -108,9 +109,14 @@ where
         let rule = if scratch.extensions_ok { self.rule } else { ExtensionRule::None };
         let src = scratch.ext.source(rule, self.traj, k, q.mode, q.transitions);
         let g = scratch.ext.gain_knot(src, k, n);
-        let traced = if src == ReferenceSource::Knot && q.substeps == self.traj.trace.substeps { self.traj.trace.at(k, q.substep, &self.traj.xs[k]) } else { None };
+        // The base's own substep, where the rollout is in the mode the base was in there:
+        // what the base's rollout did. Also after an event inside step k, which the by-mode
+        // rule would otherwise follow on an extension: the base's substeps there are what its
+        // α = 0 rollout must reproduce, and step k's input (u_k + α·u_ff,k + K_k δx) is what
+        // the backward pass linearised over the whole step.
+        let traced = if q.substeps == self.traj.trace.substeps { self.traj.trace.at(k, q.substep, &self.traj.xs[k], q.mode) } else { None };
+        let g = if traced.is_some() { k } else { g };
         let (x_ref, u_base) = match traced {
-            // The base's own substep: what its rollout did there.
             Some((x, u)) => (*x, *u),
             None => {
                 let mut x_ref = scratch.ext.state(self.system, &mut scratch.data, self.integrator, self.traj, src, k);
