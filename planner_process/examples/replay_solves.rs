@@ -12,8 +12,8 @@
 //! A solve's line: robot time, status, iterations, cost, transitions of the plan and the
 //! recorded planner's cost for the same state when the recording has it. `--detail` times add
 //! the iteration history with each line search's candidates (cost against step size, the
-//! paper's Fig. 2; in `--json` under the solve's `history`) and the final plan's cost by term
-//! and by knot.
+//! paper's Fig. 2; in `--json` under the solve's `history`; `--fig2 FILE.svg` draws the first
+//! detailed solve's first line search) and the final plan's cost by term and by knot.
 
 use dynamics::StanceSet;
 use hilqr::rollout::Candidate;
@@ -33,12 +33,22 @@ struct Args {
     set: Vec<String>,
     json: bool,
     reproduce: bool,
+    fig2: Option<PathBuf>,
 }
 
 fn parse() -> Result<Args, String> {
     let mut it = std::env::args().skip(1);
-    let mut a =
-        Args { recording: PathBuf::new(), config: None, gait: None, until: f64::INFINITY, detail: Vec::new(), set: Vec::new(), json: false, reproduce: false };
+    let mut a = Args {
+        recording: PathBuf::new(),
+        config: None,
+        gait: None,
+        until: f64::INFINITY,
+        detail: Vec::new(),
+        set: Vec::new(),
+        json: false,
+        reproduce: false,
+        fig2: None,
+    };
     let value = |name: &str, it: &mut dyn Iterator<Item = String>| it.next().ok_or(format!("{name} needs a value"));
     while let Some(arg) = it.next() {
         match arg.as_str() {
@@ -53,6 +63,7 @@ fn parse() -> Result<Args, String> {
             "--set" => a.set.push(value("--set", &mut it)?),
             "--json" => a.json = true,
             "--reproduce" => a.reproduce = true,
+            "--fig2" => a.fig2 = Some(value("--fig2", &mut it)?.into()),
             s if s.starts_with("--") => return Err(format!("unknown option {s}")),
             s => a.recording = s.into(),
         }
@@ -78,7 +89,7 @@ fn config(a: &Args) -> Result<PlannerConfig, String> {
 }
 
 fn main() {
-    let args = parse().unwrap_or_else(|e| {
+    let mut args = parse().unwrap_or_else(|e| {
         eprintln!("replay_solves: {e}");
         std::process::exit(2)
     });
@@ -142,6 +153,12 @@ fn main() {
         ));
         if args.detail.iter().any(|d| (d - t).abs() < 5e-4) {
             detail(&mpc, &report);
+            if let Some(path) = args.fig2.take() {
+                match fig2(&report, t, &path) {
+                    Ok(()) => println!("  wrote {}", path.display()),
+                    Err(e) => eprintln!("replay_solves: {}: {e}", path.display()),
+                }
+            }
             if args.reproduce {
                 reproduce(&mut mpc, &pool_for_check);
             }
@@ -206,6 +223,62 @@ fn reproduce(mpc: &mut Mpc, pool: &std::sync::Arc<rayon::ThreadPool>) {
             println!("    deviation by knot: {}", ks.join(" "));
         }
     }
+}
+
+/// The paper's Fig. 2 for the first iteration of this solve: each step size's cost (filled when
+/// accepted), against the iterate's cost, the α = 0 candidate's and the target's.
+fn fig2(report: &hilqr::solver::SolveReport<StanceSet>, t: f64, path: &std::path::Path) -> Result<(), String> {
+    use plotters::prelude::*;
+    let (Some(seed), Some(first)) = (report.history.first(), report.history.get(1)) else { return Err("no iteration".into()) };
+    let ls = first.line_search.as_slice();
+    let steps: Vec<(f64, f64, bool)> = ls
+        .iter()
+        .filter_map(|o| match o.candidate {
+            Candidate::Step(a) if a > 0.0 && o.cost.is_finite() => Some((a.log2(), o.cost, o.accepted)),
+            _ => None,
+        })
+        .collect();
+    let level = |want: fn(&Candidate) -> bool| ls.iter().find(|o| want(&o.candidate)).map(|o| o.cost).filter(|c| c.is_finite());
+    let zero = level(|c| *c == Candidate::Step(0.0));
+    let target = level(|c| *c == Candidate::Reference);
+    if steps.is_empty() {
+        return Err("the first line search has no step size with a cost".into());
+    }
+    let lines: Vec<(&str, f64, RGBColor)> =
+        [("iterate", Some(seed.cost), BLACK), ("α = 0", zero, RGBColor(200, 80, 0)), ("target", target, RGBColor(0, 110, 180))]
+            .into_iter()
+            .filter_map(|(n, c, col)| c.map(|c| (n, c, col)))
+            .collect();
+    let ys = steps.iter().map(|s| s.1).chain(lines.iter().map(|l| l.1));
+    let (lo, hi) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| (a.min(y), b.max(y)));
+    let pad = (hi - lo).max(1.0) * 0.08;
+    let x0 = steps.iter().map(|s| s.0).fold(0.0, f64::min) - 0.5;
+    let err = |e: DrawingAreaErrorKind<std::io::Error>| e.to_string();
+    let root = SVGBackend::new(path, (800, 460)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(format!("line search of the first iteration at t = {t:.3} s (filled: accepted)"), ("sans-serif", 16))
+        .margin(10)
+        .x_label_area_size(35)
+        .y_label_area_size(70)
+        .build_cartesian_2d(x0..0.5, (lo - pad)..(hi + pad))
+        .map_err(err)?;
+    chart.configure_mesh().x_desc("log2 of the step size α").y_desc("cost J").draw().map_err(err)?;
+    for &(name, c, col) in &lines {
+        chart
+            .draw_series(std::iter::once(PathElement::new(vec![(x0, c), (0.5, c)], col.stroke_width(1))))
+            .map_err(err)?
+            .label(format!("{name}: {c:.0}"))
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(1)));
+    }
+    chart.draw_series(LineSeries::new(steps.iter().map(|s| (s.0, s.1)), RGBColor(90, 90, 90).stroke_width(1))).map_err(err)?;
+    chart
+        .draw_series(
+            steps.iter().map(|&(x, y, ok)| Circle::new((x, y), 5, if ok { RGBColor(0, 150, 60).filled() } else { RGBColor(0, 150, 60).stroke_width(2) })),
+        )
+        .map_err(err)?;
+    chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw().map_err(err)?;
+    root.present().map_err(err)
 }
 
 /// The iteration history with every line-search candidate, as JSON.
