@@ -42,7 +42,8 @@ pub struct SubstepTrace<M, const NX: usize, const NU: usize> {
     /// Mode in which the policy was evaluated at each substep (after the events of the step
     /// before it), N·m entries.
     pub modes: Vec<M>,
-    /// Input of each substep, N·m entries.
+    /// Input of each substep, N·m entries: what the plant applied there where the engine knows
+    /// it (a motor model's PD and limits included), otherwise the policy's input.
     pub us: Vec<Input<NU>>,
 }
 
@@ -63,6 +64,13 @@ impl<M: Copy + PartialEq, const NX: usize, const NU: usize> SubstepTrace<M, NX, 
             return None;
         }
         Some((&self.xs[k * m + j], &self.us[k * m + j]))
+    }
+
+    /// The recorded state at the start of substep j of step k, if j is inside the step and the
+    /// step was recorded (no mode or knot check: the caller has matched step k with [`Self::at`]).
+    pub fn state(&self, k: usize, j: usize) -> Option<&State<NX>> {
+        let m = self.substeps;
+        (j < m && (k + 1) * m <= self.xs.len()).then(|| &self.xs[k * m + j])
     }
 }
 

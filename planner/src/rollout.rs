@@ -13,8 +13,11 @@
 //! - every mode change is an event (mask → mask; feet confirmed in one substep share one),
 //!   with x⁻ the state before the substep in which the change began and x⁺ the state after
 //!   the substep that confirmed it;
+//! - the boards' targets are the policy's reference one substep ahead (the board evaluates its
+//!   PD at the end of the substep; [`SimRolloutSettings::board_lookahead`]);
 //! - per knot: the state, the mode, the input of its first substep (clamped) and the gain knot
-//!   used, and the mean contact force of each foot (world, 12 entries);
+//!   used, and the mean contact force of each foot (world, 12 entries); per substep (the
+//!   trajectory's trace): the state, the mode and the torque the motors applied;
 //! - a simulator fault (quarantine), dropped events or a non-finite input is an error, and the
 //!   line search skips that candidate.
 
@@ -25,12 +28,12 @@ use hilqr::integrator::Event;
 use hilqr::rollout::{BatchRollout, LinearPolicy, PolicyQuery, PolicyScratch, RolloutBuffer, RolloutError, RolloutShape, RolloutSpec};
 use hilqr::HybridSystem;
 use nalgebra::Vector3;
+use robot::split::split_joint;
 use robot::{NDX, NQ, NUM_LEGS, NUM_MOTORS, NV, NX};
 use sim::batch::{PolicyInput, RolloutSpec as SimSpec, RolloutWorkspace};
 use sim::command::{MotorCommand, MotorTarget};
 use sim::{SimParams, SimState};
 use std::sync::Arc;
-use robot::split::split_joint;
 
 /// Knot interval a workspace starts with; each rollout sets the spec's.
 const DEFAULT_KNOT_DT: f64 = 0.01;
@@ -55,11 +58,18 @@ pub struct SimRolloutSettings {
     /// evaluates it at the knot and holds the command over the knot's substeps, which is the
     /// backward pass's model (one input per knot) — for measuring what re-evaluation changes.
     pub policy_every_substep: bool,
+    /// Give the boards the policy's reference one substep ahead as their targets (default
+    /// true). The simulated board evaluates its PD at the end of the substep, after the joint
+    /// has moved: with the sample's reference as target it adds −kp·h·v⁺ − kd·(v⁺ − v) to the
+    /// law, which opposes the planned motion and changes with the gain's diagonal, so the
+    /// α = 0 rollout with new gains left the iterate. With the next reference the board adds
+    /// nothing along the followed trajectory. The tracker sends the same targets.
+    pub board_lookahead: bool,
 }
 
 impl Default for SimRolloutSettings {
     fn default() -> Self {
-        Self { plant: SimParams::default(), debounce_substeps: 2, max_events: 64, motor_split: true, policy_every_substep: true }
+        Self { plant: SimParams::default(), debounce_substeps: 2, max_events: 64, motor_split: true, policy_every_substep: true, board_lookahead: true }
     }
 }
 
@@ -168,8 +178,7 @@ impl BatchRollout<StanceSet, NX, NDX, NUM_MOTORS> for SimRollout {
     fn create_workspace(&self, shape: &RolloutShape) -> SimSlot {
         let spec = SimSpec { knots: shape.knots, knot_dt: DEFAULT_KNOT_DT, substeps: shape.substeps.max(1) };
         // The simulator's own event list is not used (the recorder debounces): capacity 0.
-        let sim = RolloutWorkspace::new(Arc::clone(&self.model), &self.settings.plant, spec, 0)
-            .expect("simulator parameters are checked by SimRollout::new");
+        let sim = RolloutWorkspace::new(Arc::clone(&self.model), &self.settings.plant, spec, 0).expect("simulator parameters are checked by SimRollout::new");
         let start = SimState::at_rest(dynamics::neutral(&self.model));
         SimSlot { sim, start, knot_dt: DEFAULT_KNOT_DT }
     }
@@ -221,6 +230,7 @@ impl BatchRollout<StanceSet, NX, NDX, NUM_MOTORS> for SimRollout {
         let chart = self.a1.chart();
         let split = self.settings.motor_split;
         let every = self.settings.policy_every_substep;
+        let lookahead = self.settings.board_lookahead;
         let mut held = MotorCommand::ZERO;
         {
             let out = &mut *out;
@@ -256,9 +266,10 @@ impl BatchRollout<StanceSet, NX, NDX, NUM_MOTORS> for SimRollout {
                     let col = chart.v_index(motor);
                     let jm = col - 6;
                     let (q_ref, v_ref) = (p.x_ref[1 + col], p.x_ref[NQ + col]);
+                    let board = if lookahead { &p.x_ref_next } else { &p.x_ref };
                     *target = if split {
                         let s = split_joint(p.u[jm], gain[(jm, col)], gain[(jm, NV + col)], x[1 + col] - q_ref, x[NQ + col] - v_ref);
-                        MotorTarget { q: q_ref, dq: v_ref, tau: s.tau, kp: s.kp, kd: s.kd }
+                        MotorTarget { q: board[1 + col], dq: board[NQ + col], tau: s.tau, kp: s.kp, kd: s.kd }
                     } else {
                         MotorTarget { q: q_ref, dq: v_ref, tau: p.u[jm].clamp(-robot::TORQUE_LIMIT, robot::TORQUE_LIMIT), kp: 0.0, kd: 0.0 }
                     };
@@ -285,6 +296,16 @@ impl BatchRollout<StanceSet, NX, NDX, NUM_MOTORS> for SimRollout {
         }
         if let Some(e) = rec.failure {
             return Err(e);
+        }
+        // The trace keeps what the motors applied (the boards' PD and the envelope included):
+        // the input a follower of this rollout must reproduce, whatever its own gains.
+        let trace = &mut out.traj.trace;
+        if trace.substeps == m {
+            for (u, applied) in trace.us.iter_mut().zip(&sim_out.applied_torque) {
+                for (motor, tau) in applied.iter().enumerate() {
+                    u[chart.v_index(motor) - 6] = *tau;
+                }
+            }
         }
         if let Some(sim::batch::RolloutFault::Quarantined { substep }) = sim_out.fault {
             return Err(RolloutError::Engine { knot: substep / m, what: "simulator quarantined a step" });

@@ -11,13 +11,13 @@ use robot::NQ;
 use std::sync::Arc;
 
 /// Solves from the stand with a lateral base velocity, then rolls the iterate out at α = 0
-/// with fresh gains; returns the iterate's events and the knots the rollout missed.
-fn zero_step_misses(lateral_velocity: f64) -> (usize, Vec<usize>) {
+/// with fresh gains; returns the iterate's events, the knots the rollout missed by more than
+/// `tolerance` (max-norm of the state difference) and the largest miss.
+fn zero_step_misses(lateral_velocity: f64, motor_split: bool, tolerance: f64) -> (usize, Vec<usize>, f64) {
     let a1 = A1::a1().unwrap();
     let pool = Arc::new(rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap());
     let mut settings = ProblemSettings { max_iterations: 2, ..ProblemSettings::default() };
-    // Pure torque, so that nothing but the policy's reference decides the α = 0 rollout.
-    settings.rollout.motor_split = false;
+    settings.rollout.motor_split = motor_split;
     let mut p = TrackingProblem::stand(&a1, &settings, Some(Arc::clone(&pool))).unwrap();
     let mut x0 = p.stand.x;
     x0[NQ + 1] = lateral_velocity;
@@ -38,12 +38,15 @@ fn zero_step_misses(lateral_velocity: f64) -> (usize, Vec<usize>) {
     engine.rollout_batch(Some(&pool), &spec, &batch, &mut slots);
     assert!(slots[0].status.is_ok());
     let out = &slots[0].buffer.traj;
-    ((0..n).map(|k| traj.events[k].len()).sum(), (0..=n).filter(|&k| out.xs[k] != traj.xs[k]).collect())
+    let miss = |k: usize| (out.xs[k] - traj.xs[k]).amax();
+    let worst = (0..=n).map(miss).fold(0.0, f64::max);
+    ((0..n).map(|k| traj.events[k].len()).sum(), (0..=n).filter(|&k| miss(k) > tolerance).collect(), worst)
 }
 
+// Pure torque: nothing but the policy's reference decides the α = 0 rollout, so it is exact.
 #[test]
 fn the_zero_step_candidate_reproduces_the_iterate_at_every_knot() {
-    let (_, missed) = zero_step_misses(0.3);
+    let (_, missed, _) = zero_step_misses(0.3, false, 0.0);
     assert!(missed.is_empty(), "knots not reproduced: {missed:?}");
 }
 
@@ -54,7 +57,23 @@ fn the_zero_step_candidate_reproduces_the_iterate_at_every_knot() {
 /// iterate, `replay_solves --reproduce`).
 #[test]
 fn the_zero_step_candidate_reproduces_an_iterate_with_contact_changes() {
-    let (events, missed) = zero_step_misses(0.6);
+    let (events, missed, _) = zero_step_misses(0.6, false, 0.0);
     assert!(events > 0, "the iterate changes contact");
     assert!(missed.is_empty(), "knots not reproduced: {missed:?} ({events} events)");
+}
+
+/// Through the motor split the boards' PD acts at the end of each substep, with the new gains'
+/// diagonal. With the sample's reference as the boards' target it added −kp·h·v⁺ − kd·(v⁺ − v)
+/// and the α = 0 rollout left the iterate (a trot solve: its cost 12 % above the iterate's);
+/// with the next substep's reference as target and the applied torques in the trace it follows
+/// the iterate up to rounding (the implicit PD solves another linear system): measured
+/// 5e-11 at 0.3 m/s and 5e-10 at 0.6 m/s (17 events), against a bound of 1e-8; without the
+/// lookahead 8e-2. It also needs sliding friction against the slip (`sim`'s PGS): friction
+/// skewed by the mass matrix depended on the gains' diagonal.
+#[test]
+fn the_zero_step_candidate_reproduces_the_iterate_through_the_motor_split() {
+    for v in [0.3, 0.6] {
+        let (events, missed, worst) = zero_step_misses(v, true, 1e-8);
+        assert!(missed.is_empty(), "{v} m/s: knots not reproduced: {missed:?} ({events} events, worst {worst:e})");
+    }
 }

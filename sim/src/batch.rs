@@ -27,7 +27,7 @@ use std::sync::Arc;
 use dynamics::Model;
 use nalgebra::{SVector, Vector3};
 use rayon::prelude::*;
-use robot::{NQ, NUM_LEGS, NV};
+use robot::{NQ, NUM_LEGS, NUM_MOTORS, NV};
 
 use crate::command::MotorCommand;
 use crate::params::SimParams;
@@ -129,6 +129,10 @@ pub struct Rollout {
     pub contact_mask: Vec<u8>,
     /// Mean contact force per foot over each knot interval (knots), world frame, N.
     pub mean_contact_force: Vec<[Vector3<f64>; NUM_LEGS]>,
+    /// Torque each motor applied over each substep (knots × substeps, SDK motor order), N·m:
+    /// what the boards' PD and the envelope made of the command, so that a caller can replay
+    /// the rollout as pure torque or as feedforward around it.
+    pub applied_torque: Vec<[f64; NUM_MOTORS]>,
     /// Contact events in order (at most the capacity given at construction).
     pub events: Vec<ContactEvent>,
     /// Events that did not fit into `events`.
@@ -146,6 +150,7 @@ impl Rollout {
             v: vec![SVector::zeros(); spec.knots + 1],
             contact_mask: vec![0; spec.knots + 1],
             mean_contact_force: vec![[Vector3::zeros(); NUM_LEGS]; spec.knots],
+            applied_torque: vec![[0.0; NUM_MOTORS]; spec.knots * spec.substeps],
             events: Vec::with_capacity(max_events),
             dropped_events: 0,
             invalid_command_steps: 0,
@@ -315,6 +320,7 @@ impl RolloutWorkspace {
                     if report.invalid_command_mask != 0 {
                         out.invalid_command_steps += 1;
                     }
+                    out.applied_torque[substep] = report.applied_torque;
                     for (s, f) in force_sum.iter_mut().zip(report.contact_force.iter()) {
                         *s += f;
                     }

@@ -57,3 +57,35 @@ fn torque_saturates_and_joint_speed_is_bounded_by_the_envelope() {
     assert!(peak > 10.0, "the light hip spins up: {peak} rad/s");
     assert!(peak <= robot::VELOCITY_LIMIT * 1.05, "but not past the no-load speed: {peak} rad/s");
 }
+
+/// A board whose targets are where the joint will be at the end of the step applies exactly the
+/// feedforward, whatever its gains: a PD command with tau = τ and targets (q⁺, v⁺) of the pure
+/// torque step τ reproduces that step (the implicit fold solves the same equation with another
+/// diagonal). Planner rollouts rely on it to follow an iterate with new gains.
+#[test]
+fn targets_at_the_end_of_the_step_make_the_pd_add_nothing() {
+    for (label, height, lateral) in [("airborne", 5.0, 0.0), ("standing", 0.0, 0.0), ("sliding", 0.0, 0.3)] {
+        let mut sim = Simulator::a1(SimParams::default()).unwrap();
+        let mut s0 = sim.stand_state(&robot::STAND_POSE, height).unwrap();
+        let map = *sim.motor_map();
+        // Settle the stand a little so that contacts carry load.
+        let hold = MotorCommand::pd_hold(&robot::STAND_POSE, [60.0; 3], [2.0; 3]);
+        for _ in 0..20 {
+            sim.step(&mut s0, &hold).unwrap();
+        }
+        s0.v[1] += lateral;
+        let tau: [f64; 12] = std::array::from_fn(|i| [1.0, -3.0, 8.0][i % 3] + 0.1 * i as f64);
+        let mut a = s0.clone();
+        let applied_a = sim.step(&mut a, &MotorCommand::torques(&tau)).unwrap().applied_torque;
+        let (q1, v1) = (a.joint_positions(&map), a.joint_velocities(&map));
+        let mut cmd = MotorCommand::torques(&tau);
+        for (i, m) in cmd.motors.iter_mut().enumerate() {
+            (m.q, m.dq, m.kp, m.kd) = (q1[i], v1[i], 0.3 + 1.7 * i as f64, 0.2 * (i % 4) as f64);
+        }
+        let mut b = s0.clone();
+        let applied_b = sim.step(&mut b, &cmd).unwrap().applied_torque;
+        let dv = (a.v.clone() - b.v.clone()).amax();
+        let du = applied_a.iter().zip(&applied_b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+        assert!(dv < 1e-9 && du < 1e-9, "{label}: the PD changed the step: |Δv| {dv:e}, |Δτ| {du:e}");
+    }
+}

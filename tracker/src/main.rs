@@ -99,6 +99,21 @@ impl Default for ProcessConfig {
 struct TrackerConfig {
     process: ProcessConfig,
     stand: StandConfig,
+    law: LawConfig,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, rename_all = "kebab-case", deny_unknown_fields)]
+struct LawConfig {
+    /// How far ahead of the estimate the motor boards' targets are taken on the plan, ms (one
+    /// tick: the board evaluates its PD after the step; 0 takes the sample's reference).
+    board_lookahead_ms: f64,
+}
+
+impl Default for LawConfig {
+    fn default() -> Self {
+        Self { board_lookahead_ms: tracker::law::DEFAULT_BOARD_LOOKAHEAD_S * 1e3 }
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -153,7 +168,7 @@ fn run(prefix: &str, cfg: &TrackerConfig, poll: bool, ground_truth: bool) -> Res
     let stand_planner = StandPlanner::new(&cfg.stand)?;
     let model = dynamics::Model::a1()?;
     let map = dynamics::MotorMap::new(&model)?;
-    let mut law = TrackingLaw::new(model, map);
+    let mut law = TrackingLaw::new(model, map).with_board_lookahead(cfg.law.board_lookahead_ms * 1e-3);
 
     let bus = Bus::new(prefix, "tracker")?;
     let mut est_sub = if ground_truth {
@@ -302,7 +317,11 @@ fn run(prefix: &str, cfg: &TrackerConfig, poll: bool, ground_truth: bool) -> Res
             out = law.track(p, e);
             traj_id = p.trajectory_id;
             (plan_t0, plan_final) = (p.t0_robot_ns, p.final_plan);
-            if out.is_some() { Mode::Track } else { Mode::Stand }
+            if out.is_some() {
+                Mode::Track
+            } else {
+                Mode::Stand
+            }
         } else {
             Mode::Stand
         };
@@ -332,7 +351,8 @@ fn run(prefix: &str, cfg: &TrackerConfig, poll: bool, ground_truth: bool) -> Res
             }
             Mode::Stand => {
                 (traj_id, plan_t0, plan_final) = (0, 0, 0);
-                let r = stand.get_or_insert_with(|| stand_planner.anchored(e.base_position[0], e.base_position[1], robot::attitude::yaw(&e.base_orientation_xyzw)));
+                let r =
+                    stand.get_or_insert_with(|| stand_planner.anchored(e.base_position[0], e.base_position[1], robot::attitude::yaw(&e.base_orientation_xyzw)));
                 let o = law.stand(r, e);
                 debug_assert_eq!(o.following, Following::Stand);
                 o.motors

@@ -82,7 +82,7 @@ fn an_unmatched_mode_holds_the_last_matching_knot_and_the_plan_expires() {
     let p = plan();
     let mut law = law();
     let _ = law.track(&p, &estimate(0.045, 0b1111, &p.knots[0].q)).unwrap(); // knot 2 matches
-    // A flicker shorter than the hold delay keeps following the plan's knot ...
+                                                                             // A flicker shorter than the hold delay keeps following the plan's knot ...
     let o = law.track(&p, &estimate(0.05, 0b0011, &p.knots[0].q)).unwrap();
     assert_eq!(o.following, Following::Nominal);
     // ... a mismatch that lasts holds the last matching knot.
@@ -162,4 +162,41 @@ fn on_a_sway_plan_a_robot_exactly_on_the_reference_has_zero_tracking_error() {
         let err: f64 = o.error.iter().map(|x| x.abs()).fold(0.0, f64::max);
         assert!(err < 1e-9, "knot {k}: max |x ⊖ x_ref| = {err}, {:?}", &o.error[..8]);
     }
+}
+
+/// The boards evaluate their PD after the 1 ms step, when the joints have moved along the plan:
+/// their targets are the reference one tick ahead, so that a robot on the plan gets exactly the
+/// planned torque (what the planner's rollouts assume). Targets at the sample's reference would
+/// oppose the planned motion by kp·h·v + kd·Δv.
+#[test]
+fn the_boards_targets_are_the_reference_one_tick_ahead() {
+    let sp = StandConfig::default();
+    let stand = StandPlanner::new(&sp).unwrap().anchored(0.0, 0.0, 0.0);
+    let mut sway = tracker::sway::SwayPlanner::new(stand).unwrap();
+    let mut t = Trajectory::new_boxed();
+    sway.fill(&mut t, 1_000_000_000, 1_000_000_000, 0.02, 1.0, 64, 0.02, 1);
+    let at = |t_rel: f64| {
+        let kn = &t.knots[3];
+        let mut e = EstimatedState::default();
+        e.robot_time_ns = 1_000_000_000 + (t_rel * 1e9).round() as u64;
+        e.contact_mask = 0b1111;
+        e.set_from_qv(&kn.q, &kn.v);
+        e
+    };
+    let mut ahead = law();
+    let mut now = law().with_board_lookahead(0.0);
+    let (t_rel, h) = (0.065, tracker::law::DEFAULT_BOARD_LOOKAHEAD_S);
+    let a = ahead.track(&t, &at(t_rel)).unwrap();
+    let b = now.track(&t, &at(t_rel + h)).unwrap();
+    let c = now.track(&t, &at(t_rel)).unwrap();
+    let mut moved: f64 = 0.0;
+    for i in 0..12 {
+        assert!(
+            (a.motors[i].q - b.motors[i].q).abs() < 1e-12 && (a.motors[i].dq - b.motors[i].dq).abs() < 1e-12,
+            "motor {i}: target not the reference at t + h"
+        );
+        assert!((a.motors[i].tau - c.motors[i].tau).abs() < 1e-12, "motor {i}: the feedforward is the law at the sample");
+        moved = moved.max((a.motors[i].q - c.motors[i].q).abs());
+    }
+    assert!(moved > 1e-6, "the plan moves within a tick ({moved} rad), so the test can tell");
 }

@@ -76,7 +76,9 @@ fn board(m: &MotorCmd, q: f64, dq: f64) -> f64 {
 }
 
 /// Runs both paths for `duration_s` and compares them.
-pub fn compare(kind: PlannerKind, duration_s: f64) -> Result<Comparison, Box<dyn std::error::Error>> {
+/// `board_lookahead_s`: the tracker's board-target lookahead (0 compares the encoding alone: the
+/// in-process command targets the sample's reference; the stack's tracker looks one tick ahead).
+pub fn compare(kind: PlannerKind, duration_s: f64, board_lookahead_s: f64) -> Result<Comparison, Box<dyn std::error::Error>> {
     let cfg = PlannerConfig::default();
     let mut sim = Simulator::a1(SimParams::default())?;
     let chart = SdkChart::new(sim.motor_map());
@@ -103,11 +105,11 @@ pub fn compare(kind: PlannerKind, duration_s: f64) -> Result<Comparison, Box<dyn
     // Through the encoding and the tracker's law.
     let model = dynamics::Model::a1()?;
     let map = dynamics::MotorMap::new(&model)?;
-    let mut law = tracker::TrackingLaw::new(model, map);
+    let mut law = tracker::TrackingLaw::new(model, map).with_board_lookahead(board_lookahead_s);
     let mut late_law = {
         let model = dynamics::Model::a1()?;
         let map = dynamics::MotorMap::new(&model)?;
-        tracker::TrackingLaw::new(model, map)
+        tracker::TrackingLaw::new(model, map).with_board_lookahead(board_lookahead_s)
     };
     let mut plan = Trajectory::new_boxed();
     let mut previous = Trajectory::new_boxed();

@@ -116,20 +116,26 @@ where
         // the backward pass linearised over the whole step.
         let traced = if q.substeps == self.traj.trace.substeps { self.traj.trace.at(k, q.substep, &self.traj.xs[k], q.mode) } else { None };
         let g = if traced.is_some() { k } else { g };
-        let (x_ref, u_base) = match traced {
-            Some((x, u)) => (*x, *u),
+        let (x_ref, x_ref_next, u_base) = match traced {
+            Some((x, u)) => {
+                // The base's next substep whatever its mode there: across an event inside the
+                // substep that is the post-event state the base's rollout reached.
+                let next = self.traj.trace.state(k, q.substep + 1).unwrap_or(&self.traj.xs[k + 1]);
+                (*x, *next, *u)
+            }
             None => {
-                let mut x_ref = scratch.ext.state(self.system, &mut scratch.data, self.integrator, self.traj, src, k);
-                if q.substep > 0 && q.substeps > 1 && src == ReferenceSource::Knot && self.traj.events[k].is_empty() {
-                    let s = q.substep as f64 / q.substeps as f64;
-                    let d = self.system.difference(&x_ref, &self.traj.xs[k + 1]);
-                    x_ref = self.system.integrate(&x_ref, &(d * s));
+                let x_knot = scratch.ext.state(self.system, &mut scratch.data, self.integrator, self.traj, src, k);
+                if q.substeps > 1 && src == ReferenceSource::Knot && self.traj.events[k].is_empty() {
+                    let d = self.system.difference(&x_knot, &self.traj.xs[k + 1]);
+                    let at = |j: usize| if j == 0 { x_knot } else { self.system.integrate(&x_knot, &(d * (j as f64 / q.substeps as f64))) };
+                    (at(q.substep), at(q.substep + 1), self.traj.us[g])
+                } else {
+                    (x_knot, x_knot, self.traj.us[g])
                 }
-                (x_ref, self.traj.us[g])
             }
         };
         let u = u_base + self.gains.k[g] * self.alpha + self.gains.K[g] * self.system.difference(&x_ref, &q.x);
-        PolicyOutput { u, x_ref, gain_knot: g }
+        PolicyOutput { u, x_ref, x_ref_next, gain_knot: g }
     }
 }
 
@@ -140,6 +146,10 @@ pub struct PolicyOutput<const NX: usize, const NU: usize> {
     pub u: Input<NU>,
     /// The reference state x̂ (the base's knot, its interpolation, or an extension state).
     pub x_ref: State<NX>,
+    /// The reference one substep later (the base's next substep or the interpolation there; x̂
+    /// itself where a knot or an extension state is held). A motor board that evaluates its PD
+    /// at the end of a substep gets this as its target, so that along the base it adds nothing.
+    pub x_ref_next: State<NX>,
     /// The knot g whose input and gains were applied.
     pub gain_knot: usize,
 }

@@ -102,16 +102,20 @@ impl PgsSolver {
 }
 
 /// Projected block Gauss–Seidel: per point, the normal impulse (clamped at zero), then the
-/// tangential pair by its 2 × 2 block, projected onto the disc of radius μ λ_z. Returns the sweeps.
+/// tangential pair: by its 2 × 2 block where that stays inside the disc of radius μ λ_z, else an
+/// isotropic step (1 / the block's largest eigenvalue) projected onto the disc. Returns the sweeps.
 fn gauss_seidel(p: &ContactProblem, lambda: &mut SVector<f64, MAX_ROWS>, max_sweeps: usize, tolerance: f64) -> usize {
     let n = p.count;
     let k = 3 * n;
     let g = &p.delassus;
     let mut tangent_inv = [Matrix2::<f64>::zeros(); MAX_CONTACTS];
+    let mut tangent_max = [0.0f64; MAX_CONTACTS];
     for (s, t) in tangent_inv.iter_mut().enumerate().take(n) {
         let b = 3 * s;
         let m = Matrix2::new(g[(b, b)], g[(b, b + 1)], g[(b + 1, b)], g[(b + 1, b + 1)]);
         *t = m.try_inverse().unwrap_or_else(Matrix2::zeros);
+        let (mean, half) = (0.5 * (m[(0, 0)] + m[(1, 1)]), 0.5 * (m[(0, 0)] - m[(1, 1)]));
+        tangent_max[s] = mean + (half * half + 0.25 * (m[(0, 1)] + m[(1, 0)]).powi(2)).sqrt();
     }
     // Start inside the cone.
     for s in 0..n {
@@ -138,7 +142,13 @@ fn gauss_seidel(p: &ContactProblem, lambda: &mut SVector<f64, MAX_ROWS>, max_swe
             r[0] += g[(b, b + 2)] * dn;
             r[1] += g[(b + 1, b + 2)] * dn;
             let old_t = Vector2::new(lambda[b], lambda[b + 1]);
-            let new_t = old_t - t_inv * Vector2::new(r[0], r[1]);
+            let r_t = Vector2::new(r[0], r[1]);
+            // Sticking: the block's exact step. Beyond the disc the foot slides, and Coulomb's
+            // law (maximum dissipation) wants friction against the slip itself: an isotropic
+            // step projected onto the disc has that as its fixed point, the block's step
+            // projected has friction against G_tt⁻¹·slip, skewed by the mass matrix.
+            let newton = old_t - t_inv * r_t;
+            let new_t = if newton.norm() <= p.friction * new_n || tangent_max[s] <= 0.0 { newton } else { old_t - r_t / tangent_max[s] };
             lambda[b] = new_t.x;
             lambda[b + 1] = new_t.y;
             project(lambda, s, p.friction);
@@ -248,6 +258,24 @@ mod tests {
         assert!(u[2].abs() < 1e-6, "normal velocity stopped: {u:?}");
         assert!(u[0] > 0.1, "still sliding forward: {u:?}");
         assert!(l[0] < 0.0, "friction opposes the slide: {l:?}");
+    }
+
+    /// Coulomb's law (maximum dissipation): a sliding foot's friction is anti-parallel to its
+    /// slip velocity after the step, whatever the Delassus block's anisotropy. Projecting the
+    /// 2 × 2 block's Newton step onto the disc instead left it anti-parallel to G_tt⁻¹·u_t,
+    /// skewed by the mass matrix, so the slip direction depended on the motors' gains.
+    #[test]
+    fn a_sliding_foot_gets_friction_against_its_slip() {
+        let mut p = one_foot([1.0, 0.6, -0.1], 0.2);
+        p.delassus[(0, 1)] = 0.9;
+        p.delassus[(1, 0)] = 0.9;
+        let mut l = SVector::zeros();
+        PgsSolver::default().solve(&p, &mut l, 500, 1e-15);
+        let u = post_velocity(&p, &l);
+        let (ut, lt) = (Vector2::new(u[0], u[1]), Vector2::new(l[0], l[1]));
+        assert!(ut.norm() > 0.1 && (lt.norm() - 0.2 * l[2]).abs() < 1e-9 * l[2], "sliding on the cone: u {u:?} λ {l:?}");
+        let sine = (lt.x * ut.y - lt.y * ut.x) / (lt.norm() * ut.norm());
+        assert!(sine.abs() < 1e-6 && lt.dot(&ut) < 0.0, "friction {lt:?} not against the slip {ut:?} (sin {sine:e})");
     }
 
     #[test]
