@@ -7,7 +7,8 @@
 //! implicit diagonal D = dt kd + dt² kp that the simulator adds to M, which keeps stiff gains
 //! stable at 1 ms without sub-stepping. A motor whose torque leaves its envelope
 //! ([`MotorParams::torque_range`] at the current speed) is instead fixed at the envelope bound
-//! (explicit, D = 0) for the step.
+//! (explicit, D = 0) for the step: a pure-torque motor when τ̂ does, a PD motor when its torque
+//! at the end of the step does (the simulator re-solves).
 
 use dynamics::MotorMap;
 use robot::NUM_MOTORS;
@@ -30,8 +31,8 @@ pub struct MotorStep {
 }
 
 impl MotorStep {
-    /// τ̂ and D of every motor at `state` under `command`; returns the motors whose prediction
-    /// is already outside the envelope (their torque fixed at the bound).
+    /// τ̂ and D of every motor at `state` under `command`; returns the pure-torque motors whose
+    /// prediction is already outside the envelope (their torque fixed at the bound).
     pub fn predict(&mut self, params: &MotorParams, map: &MotorMap, dt: f64, state: &SimState, command: &MotorCommand) -> u16 {
         let mut invalid = command.invalid_mask();
         let mut saturated = 0u16;
@@ -50,7 +51,11 @@ impl MotorStep {
             self.predicted[i] = tau;
             self.implicit[i] = implicit;
             let (lo, hi) = params.torque_range(vi);
-            if tau < lo || tau > hi {
+            // Without PD terms the prediction is the torque. With them it is only the start of
+            // the step's; the end-of-step torque, checked after the solve, decides
+            // (`newly_saturated`): a fast joint on its way to the target can predict far beyond
+            // the envelope and end inside it.
+            if implicit == 0.0 && (tau < lo || tau > hi) {
                 saturated |= 1 << i;
                 self.saturated_torque[i] = tau.clamp(lo, hi);
             }

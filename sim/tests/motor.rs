@@ -61,10 +61,16 @@ fn torque_saturates_and_joint_speed_is_bounded_by_the_envelope() {
 /// A board whose targets are where the joint will be at the end of the step applies exactly the
 /// feedforward, whatever its gains: a PD command with tau = τ and targets (q⁺, v⁺) of the pure
 /// torque step τ reproduces that step (the implicit fold solves the same equation with another
-/// diagonal). Planner rollouts rely on it to follow an iterate with new gains.
+/// diagonal), also where the start-of-step prediction of the PD torque leaves the envelope
+/// while the torque at the end of the step does not. Planner rollouts rely on it to follow an
+/// iterate with new gains.
 #[test]
 fn targets_at_the_end_of_the_step_make_the_pd_add_nothing() {
-    for (label, height, lateral) in [("airborne", 5.0, 0.0), ("standing", 0.0, 0.0), ("sliding", 0.0, 0.3)] {
+    // "hard": 30 N·m on every motor of a leg in the air, inside the envelope, but the joints
+    // accelerate so fast that the PD's start-of-step prediction is far outside it.
+    for (label, height, lateral, hard) in
+        [("airborne", 5.0, 0.0, false), ("standing", 0.0, 0.0, false), ("sliding", 0.0, 0.3, false), ("airborne, hard", 5.0, 0.0, true)]
+    {
         let mut sim = Simulator::a1(SimParams::default()).unwrap();
         let mut s0 = sim.stand_state(&robot::STAND_POSE, height).unwrap();
         let map = *sim.motor_map();
@@ -74,13 +80,13 @@ fn targets_at_the_end_of_the_step_make_the_pd_add_nothing() {
             sim.step(&mut s0, &hold).unwrap();
         }
         s0.v[1] += lateral;
-        let tau: [f64; 12] = std::array::from_fn(|i| [1.0, -3.0, 8.0][i % 3] + 0.1 * i as f64);
+        let tau: [f64; 12] = std::array::from_fn(|i| if hard { 30.0 } else { [1.0, -3.0, 8.0][i % 3] + 0.1 * i as f64 });
         let mut a = s0.clone();
         let applied_a = sim.step(&mut a, &MotorCommand::torques(&tau)).unwrap().applied_torque;
         let (q1, v1) = (a.joint_positions(&map), a.joint_velocities(&map));
         let mut cmd = MotorCommand::torques(&tau);
         for (i, m) in cmd.motors.iter_mut().enumerate() {
-            (m.q, m.dq, m.kp, m.kd) = (q1[i], v1[i], 0.3 + 1.7 * i as f64, 0.2 * (i % 4) as f64);
+            (m.q, m.dq, m.kp, m.kd) = (q1[i], v1[i], 0.3 + 1.7 * i as f64, if hard { 3.0 } else { 0.2 * (i % 4) as f64 });
         }
         let mut b = s0.clone();
         let applied_b = sim.step(&mut b, &cmd).unwrap().applied_torque;
