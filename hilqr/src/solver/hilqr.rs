@@ -288,9 +288,15 @@ where
     /// cost) this is the reference's gain schedule: u_ff = 0 and K the time-varying LQR gains.
     pub fn compute_gains(&mut self) -> Result<ExpectedReduction, SolverError> {
         self.linearize_reference();
+        let (mut mu, mut mu_step) = (self.settings.regularization.mu_init, 1.0);
+        self.regularized_backward_pass(&mut mu, &mut mu_step).map_err(|knot| SolverError::NotPositiveDefinite { knot })
+    }
+
+    /// One backward pass on the linearised reference, raising μ (with its step) until
+    /// Q_uu + μI is positive definite; on success the gains are the reference's. Err: the knot
+    /// where it still failed at `mu_max`.
+    fn regularized_backward_pass(&mut self, mu: &mut f64, mu_step: &mut f64) -> Result<ExpectedReduction, usize> {
         let reg = self.settings.regularization;
-        let mut mu = reg.mu_init;
-        let mut mu_step = 1.0f64;
         loop {
             match backward::backward_pass_with_forces(
                 &self.cost,
@@ -300,7 +306,7 @@ where
                 &self.a,
                 &self.b,
                 &self.pre_maps,
-                mu,
+                *mu,
                 &mut self.gains,
             ) {
                 Ok(r) => {
@@ -308,10 +314,10 @@ where
                     return Ok(r);
                 }
                 Err(e) => {
-                    mu_step = mu_step.max(1.0) * reg.factor;
-                    mu = (mu * mu_step).max(reg.mu_min);
-                    if mu > reg.mu_max {
-                        return Err(SolverError::NotPositiveDefinite { knot: e.k });
+                    *mu_step = mu_step.max(1.0) * reg.factor;
+                    *mu = (*mu * *mu_step).max(reg.mu_min);
+                    if *mu > reg.mu_max {
+                        return Err(e.k);
                     }
                 }
             }
@@ -415,33 +421,7 @@ where
             }
             iteration += 1;
             self.line_search_log = LineSearchRecord::EMPTY;
-            // Backward pass, raising μ until Q_uu + μI is positive definite.
-            let red = loop {
-                match backward::backward_pass_with_forces(
-                    &self.cost,
-                    &self.reference.traj,
-                    &self.reference.contact_forces,
-                    self.reference.forces_per_knot,
-                    &self.a,
-                    &self.b,
-                    &self.pre_maps,
-                    mu,
-                    &mut self.gains,
-                ) {
-                    Ok(r) => {
-                        self.gains_at_reference = true;
-                        break Some(r);
-                    }
-                    Err(_) => {
-                        mu_step = mu_step.max(1.0) * reg.factor;
-                        mu = (mu * mu_step).max(reg.mu_min);
-                        if mu > reg.mu_max {
-                            break None;
-                        }
-                    }
-                }
-            };
-            let Some(red) = red else {
+            let Ok(red) = self.regularized_backward_pass(&mut mu, &mut mu_step) else {
                 return self.report(SolveStatus::NumericalFailure, iteration, dj, mu, start);
             };
             dj = red.unregularized.abs();
