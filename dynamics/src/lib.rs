@@ -116,6 +116,10 @@ pub use algorithm::rnea_derivatives::{rnea_derivatives, RneaDerivatives};
 pub use algorithm::centroidal::{centroidal, kinetic_energy, potential_energy};
 pub use algorithm::cholesky::{cholesky, mass_solve_in_place};
 pub use algorithm::contact::{delassus, stance_dynamics, StanceSet, StanceSolution};
+pub use algorithm::coulomb_impact::{
+    coulomb_impact_map, coulomb_impact_map_derivatives, impact_map_with_slip, CoulombImpactDerivatives,
+    CoulombImpactSolution, SlideRows, Slip,
+};
 pub use algorithm::crba::crba;
 pub use algorithm::feet::{
     foot_forces_to_wrenches, foot_heights, foot_jacobians, foot_kinematics,

@@ -40,6 +40,12 @@ struct Args {
     /// Friction coefficient the plan may use (default: A1Weights').
     #[arg(long)]
     plan_friction: Option<f64>,
+    /// Settle the start onto its stance set first, as the MPC does (stance feet at rest).
+    #[arg(long)]
+    settle: bool,
+    /// The backward pass's stance feet: sticking, free or along-friction.
+    #[arg(long, default_value = "sticking")]
+    foot_slip: String,
     /// Lateral start velocity, m/s.
     #[arg(long, default_value_t = 0.3)]
     velocity: f64,
@@ -52,6 +58,13 @@ fn main() {
     let (split, sub, forces, iters) = (!args.no_split, args.substeps, !args.no_force_terms, args.iterations);
     let mut s = ProblemSettings { max_iterations: iters, substeps: sub, ..ProblemSettings::default() };
     s.rollout.motor_split = split;
+    s.foot_slip = match args.foot_slip.as_str() {
+        "sticking" => planner::FootSlip::Sticking,
+        "free" => planner::FootSlip::Free,
+        "along-friction" => planner::FootSlip::AlongFriction,
+        "coulomb" => planner::FootSlip::Coulomb,
+        other => panic!("--foot-slip {other}: sticking, free or along-friction"),
+    };
     s.rollout.policy_every_substep = !args.hold_per_knot;
     if let Some(mu) = args.friction {
         s.rollout.plant.contact.friction = mu;
@@ -69,8 +82,15 @@ fn main() {
     let mut p = TrackingProblem::stand(&a1, &s, Some(pool.clone())).unwrap();
     let mut x0 = p.stand.x;
     x0[NQ + 1] = args.velocity;
+    if args.settle {
+        x0 = planner::StartProjector::new(&a1).settle(&x0, StanceSet::ALL4).unwrap().0;
+    }
     let r = p.solve(&x0, StanceSet::ALL4).unwrap();
-    println!("policy every substep {}, motor split {split}, {sub} substeps, force terms {forces}, plant μ {}: {:?}, cost {:.4} after {} iterations", s.rollout.policy_every_substep, s.rollout.plant.contact.friction, r.status, r.cost, r.iterations);
+    println!("foot slip {:?}", s.foot_slip);
+    println!(
+        "policy every substep {}, motor split {split}, {sub} substeps, force terms {forces}, plant μ {}: {:?}, cost {:.4} after {} iterations",
+        s.rollout.policy_every_substep, s.rollout.plant.contact.friction, r.status, r.cost, r.iterations
+    );
     let red = p.solver.compute_gains().unwrap();
     let traj = p.solver.trajectory().clone();
     let j0 = traj.cost;
@@ -81,15 +101,43 @@ fn main() {
     let engine = p.solver.rollout_engine();
     let n = traj.horizon();
     let shape = RolloutShape { knots: n, substeps: st.substeps, max_events_per_step: 16, forces_per_knot: engine.forces_per_knot() };
-    let mut slots: Vec<_> = candidates.iter().map(|_| RolloutSlot::new(&shape, PolicyScratch::new(a1.create_data(), 64, n), engine.create_workspace(&shape), StanceSet::ALL4)).collect();
+    let mut slots: Vec<_> = candidates
+        .iter()
+        .map(|_| RolloutSlot::new(&shape, PolicyScratch::new(a1.create_data(), 64, n), engine.create_workspace(&shape), StanceSet::ALL4))
+        .collect();
     let spec = RolloutSpec { t0: 0.0, dt: traj.dt, substeps: st.substeps, x0, mode0: StanceSet::ALL4 };
-    let batch = PolicyBatch { system: &a1, integrator: &st.integrator, rule: st.extension, iterate: (&traj, &gains, 999), reference: None, candidates: &candidates };
+    let batch =
+        PolicyBatch { system: &a1, integrator: &st.integrator, rule: st.extension, iterate: (&traj, &gains, 999), reference: None, candidates: &candidates };
     engine.rollout_batch(Some(&pool), &spec, &batch, &mut slots);
     let j_zero = rollout_cost(&p.solver.cost, &mut slots[alphas.len() - 1].buffer);
+    {
+        let b = &slots[alphas.len() - 1].buffer;
+        for k in 0..n {
+            let f = b.contact_force(k);
+            let r: Vec<String> = (0..4)
+                .map(|i| {
+                    let (fx, fy, fz) = (f[3 * i], f[3 * i + 1], f[3 * i + 2]);
+                    if fz > 1e-6 {
+                        format!("{:.2}", (fx * fx + fy * fy).sqrt() / fz)
+                    } else {
+                        "-".into()
+                    }
+                })
+                .collect();
+            println!("knot {k:2} mode {:?} friction use {}", b.traj.modes[k], r.join(" "));
+        }
+    }
     println!("J(iterate) {j0:.6}, J(alpha=0 rollout) {j_zero:.6}; predicted dJ(1) {:.4e}", red.at(1.0));
     for (i, &a) in alphas.iter().enumerate() {
         let c = rollout_cost(&p.solver.cost, &mut slots[i].buffer);
         let dx0: f64 = (0..n).map(|k| a1.difference(&traj.xs[k], &slots[i].buffer.traj.xs[k]).norm()).fold(0.0, f64::max);
-        println!("alpha {a:>6}: actual dJ {:+.4e} (vs alpha0 {:+.4e}) predicted {:+.4e}  ratio {:.3}  max|dx| {dx0:.3e} events {}", c - j0, c - j_zero, red.at(a), (c - j_zero) / red.at(a), slots[i].buffer.traj.transition_count());
+        println!(
+            "alpha {a:>6}: actual dJ {:+.4e} (vs alpha0 {:+.4e}) predicted {:+.4e}  ratio {:.3}  max|dx| {dx0:.3e} events {}",
+            c - j0,
+            c - j_zero,
+            red.at(a),
+            (c - j_zero) / red.at(a),
+            slots[i].buffer.traj.transition_count()
+        );
     }
 }

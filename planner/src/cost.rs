@@ -275,7 +275,7 @@ impl A1Cost {
         let (mut jx, mut ju) = (SMatrix::<f64, 12, NDX>::zeros(), SMatrix::<f64, 12, NUM_MOTORS>::zeros());
         let ok = {
             let mut data = self.force_data.lock().unwrap_or_else(|e| e.into_inner());
-            knot_forces(self.tracking.system.model(), &mut data, mode, x, u, self.dt, Some((&mut jx, &mut ju))).is_ok()
+            knot_forces(self.tracking.system.model(), self.tracking.system.settings.foot_contact(), &mut data, mode, x, u, self.dt, Some((&mut jx, &mut ju))).is_ok()
         };
         (ok && jx.iter().chain(ju.iter()).all(|v| v.is_finite())).then_some(ForceJacobian { x: *x, u: *u, jx, ju })
     }

@@ -30,5 +30,5 @@ pub use problem::{A1Solver, ProblemError, ProblemSettings, TrackingProblem};
 pub use rollout::{SimRollout, SimRolloutSettings};
 pub use start::{Settled, StartProjector};
 pub use step::StepModel;
-pub use system::{A1Data, A1Settings, Torques, A1};
+pub use system::{A1Data, A1Settings, FootSlip, Torques, A1};
 pub use target::Stand;

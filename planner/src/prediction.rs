@@ -11,8 +11,8 @@
 
 use crate::rollout::SimRollout;
 use crate::system::{Torques, A1};
-use dynamics::chart::{State, StateTangent};
 use crate::target::Stand;
+use dynamics::chart::{State, StateTangent};
 use dynamics::StanceSet;
 use hilqr::rollout::{BatchRollout, LinearPolicy, PolicyScratch, RolloutBuffer, RolloutError, RolloutShape, RolloutSpec};
 use hilqr::solver::linearize::linearize_step;
@@ -46,7 +46,15 @@ pub struct PredictionError {
 }
 
 /// Rolls out one knot open loop from `x` with `u` held.
-fn rollout_once(a1: &A1, engine: &SimRollout, dt: f64, substeps: usize, x: &State, mode: StanceSet, u: &Torques) -> Result<RolloutBuffer<StanceSet, NX, NUM_MOTORS>, RolloutError> {
+pub fn rollout_once(
+    a1: &A1,
+    engine: &SimRollout,
+    dt: f64,
+    substeps: usize,
+    x: &State,
+    mode: StanceSet,
+    u: &Torques,
+) -> Result<RolloutBuffer<StanceSet, NX, NUM_MOTORS>, RolloutError> {
     let shape = RolloutShape { knots: 1, substeps, max_events_per_step: 8, forces_per_knot: engine.forces_per_knot() };
     let mut traj = Trajectory::<StanceSet, NX, NUM_MOTORS>::new(1, 0.0, dt, mode, 8);
     traj.xs[0] = *x;
@@ -87,7 +95,12 @@ pub fn one_knot_error(
     linearize_step(a1, &mut data, &integ, transition, placement, case.mode, 0.0, dt, &case.x, &case.u, &nominal.traj.events[0], &mut a, &mut b, None);
     let predicted = a * dx + b * du;
     let n = actual.norm();
-    Ok(PredictionError { relative: (predicted - actual).norm() / n.max(1e-300), actual_norm: n, events: nominal.traj.events[0].len(), end_mode: nominal.traj.modes[1] })
+    Ok(PredictionError {
+        relative: (predicted - actual).norm() / n.max(1e-300),
+        actual_norm: n,
+        events: nominal.traj.events[0].len(),
+        end_mode: nominal.traj.modes[1],
+    })
 }
 
 /// The knots of the standard check: a four-foot stand, a two-foot stance (FR, RL; FL and RR
@@ -113,6 +126,17 @@ pub fn standard_cases(a1: &A1, stand: &Stand) -> [(&'static str, KnotCase); 4] {
         ("touchdown", KnotCase { x: touchdown, mode: StanceSet(0b1001), u: stand.u }),
         ("liftoff", KnotCase { x: stand.x, mode: StanceSet::ALL4, u: lift }),
     ]
+}
+
+/// A knot whose stance feet slide on the simulator's floor: the stand with every hip
+/// abduction motor `hip_torque` N·m off its holding torque, which pushes the feet sideways
+/// harder than friction holds them.
+pub fn sliding_case(a1: &A1, stand: &Stand, hip_torque: f64) -> KnotCase {
+    let mut u = stand.u;
+    for leg in 0..robot::NUM_LEGS {
+        u[a1.motor_map().v_index(3 * leg) - 6] += hip_torque;
+    }
+    KnotCase { x: stand.x, mode: StanceSet::ALL4, u }
 }
 
 /// A deterministic perturbation of realistic size: joint rates ±0.2 rad/s, base rates ±0.05,

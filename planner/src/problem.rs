@@ -10,7 +10,7 @@
 use crate::cost::{A1Cost, A1Weights};
 use crate::gait::Gait;
 use crate::rollout::{SimRollout, SimRolloutSettings};
-use crate::system::A1;
+use crate::system::{FootSlip, A1};
 use crate::target::Stand;
 use dynamics::chart::State;
 use dynamics::StanceSet;
@@ -57,6 +57,9 @@ pub struct ProblemSettings {
     pub weights: A1Weights,
     /// Rollout engine settings.
     pub rollout: SimRolloutSettings,
+    /// Whether the backward pass's step lets stance feet slide, with the rollout plant's μ
+    /// (`rollout.plant.contact.friction`). Default [`FootSlip::Sticking`].
+    pub foot_slip: FootSlip,
 }
 
 impl Default for ProblemSettings {
@@ -74,6 +77,7 @@ impl Default for ProblemSettings {
             convergence_tol: 1e-3,
             weights: A1Weights::default(),
             rollout: SimRolloutSettings::default(),
+            foot_slip: FootSlip::Sticking,
         }
     }
 }
@@ -151,6 +155,10 @@ fn build_solver(
     reference: &Arc<HybridReference<StanceSet, NX, NUM_MOTORS>>,
     pool: Option<Arc<rayon::ThreadPool>>,
 ) -> Result<A1Solver, ProblemError> {
+    let mut a1 = a1.clone();
+    a1.settings.foot_slip = settings.foot_slip;
+    a1.settings.friction = settings.rollout.plant.contact.friction;
+    let a1 = &a1;
     let cost = A1Cost::new(a1, Arc::clone(reference), settings.horizon, settings.weights, true);
     let engine = SimRollout::new(a1, settings.rollout)?;
     let mut solver = Solver::with_rollout(a1.clone(), cost, settings.solver_settings(), 0.0, settings.dt, settings.horizon, reference.mode(0), engine)?;

@@ -15,8 +15,12 @@
 
 use crate::system::{A1Data, Torques};
 use dynamics::chart::{integrate_state, integrate_state_jacobians, State, StateMatrix, StateTangent};
-use dynamics::{aba, aba_derivatives, impact_map, impact_map_derivatives, stance_dynamics, stance_dynamics_derivatives, DynamicsError, Model, StanceSet};
+use dynamics::{
+    aba, aba_derivatives, coulomb_impact_map, coulomb_impact_map_derivatives, impact_map, impact_map_derivatives, stance_dynamics, stance_dynamics_derivatives,
+    Data, DynamicsError, Model, SlideRows, StanceSet,
+};
 use hilqr::system::{InputMatrix, TangentMatrix};
+use nalgebra::{DMatrix, DVector};
 use nalgebra::{SMatrix, SVector};
 use robot::{NDX, NQ, NUM_MOTORS, NV};
 
@@ -41,11 +45,81 @@ pub enum StepModel {
     ProjectedTrapezoid,
 }
 
+/// How the projected steps stop the stance feet.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum FootContact {
+    /// Every stance foot stops (the plastic impact map): unlimited friction.
+    Sticking,
+    /// Coulomb friction μ: a foot whose sticking impulse leaves the cone slides
+    /// ([`dynamics::coulomb_impact_map`]), as the simulator's feet do.
+    Coulomb {
+        /// μ.
+        friction: f64,
+        /// The rows a sliding foot keeps stopped.
+        rows: SlideRows,
+    },
+}
+
+/// The stance projection v⁺ of v⁻ at q, with ∂v⁺/∂q and ∂v⁺/∂v⁻ when `want`, and (for the
+/// force Jacobians) the impulse and its derivatives left in `dd`.
+struct Projection<'d> {
+    v_plus: &'d DVector<f64>,
+    impulse: &'d DVector<f64>,
+    v_plus_dq: Option<&'d DMatrix<f64>>,
+    v_plus_dv: Option<&'d DMatrix<f64>>,
+    impulse_dq: Option<&'d DMatrix<f64>>,
+    impulse_dv: Option<&'d DMatrix<f64>>,
+}
+
+fn stance_projection<'d>(
+    model: &Model,
+    dd: &'d mut Data,
+    q: &DVector<f64>,
+    v_minus: &DVector<f64>,
+    mode: StanceSet,
+    contact: FootContact,
+    want: bool,
+) -> Result<Projection<'d>, DynamicsError> {
+    Ok(match (contact, want) {
+        (FootContact::Sticking, true) => {
+            let d = impact_map_derivatives(model, dd, q, v_minus, mode)?;
+            Projection {
+                v_plus: d.v_plus,
+                impulse: d.impulse,
+                v_plus_dq: Some(d.v_plus_dq),
+                v_plus_dv: Some(d.v_plus_dv),
+                impulse_dq: Some(d.impulse_dq),
+                impulse_dv: Some(d.impulse_dv),
+            }
+        }
+        (FootContact::Sticking, false) => {
+            let d = impact_map(model, dd, q, v_minus, mode)?;
+            Projection { v_plus: d.v_plus, impulse: d.impulse, v_plus_dq: None, v_plus_dv: None, impulse_dq: None, impulse_dv: None }
+        }
+        (FootContact::Coulomb { friction, rows }, true) => {
+            let d = coulomb_impact_map_derivatives(model, dd, q, v_minus, mode, friction, rows)?;
+            Projection {
+                v_plus: d.v_plus,
+                impulse: d.impulse,
+                v_plus_dq: Some(d.v_plus_dq),
+                v_plus_dv: Some(d.v_plus_dv),
+                impulse_dq: Some(d.impulse_dq),
+                impulse_dv: Some(d.impulse_dv),
+            }
+        }
+        (FootContact::Coulomb { friction, rows }, false) => {
+            let d = coulomb_impact_map(model, dd, q, v_minus, mode, friction, rows)?;
+            Projection { v_plus: d.v_plus, impulse: d.impulse, v_plus_dq: None, v_plus_dv: None, impulse_dq: None, impulse_dv: None }
+        }
+    })
+}
+
 /// One step of `h` from x in `mode` with u held under `model_kind`; with `jac`, also
 /// A = ∂x'/∂x and B = ∂x'/∂u (tangent coordinates).
 #[allow(clippy::too_many_arguments)]
 pub fn discrete_step(
     kind: StepModel,
+    contact: FootContact,
     model: &Model,
     data: &mut A1Data,
     mode: StanceSet,
@@ -56,8 +130,8 @@ pub fn discrete_step(
 ) -> Result<State, DynamicsError> {
     match kind {
         StepModel::AccelerationTrapezoid => trapezoid_euler(model, data, mode, x, u, h, jac),
-        StepModel::ProjectedEuler => projected(model, data, mode, x, u, h, jac, false),
-        StepModel::ProjectedTrapezoid => projected(model, data, mode, x, u, h, jac, true),
+        StepModel::ProjectedEuler => projected(model, contact, data, mode, x, u, h, jac, false),
+        StepModel::ProjectedTrapezoid => projected(model, contact, data, mode, x, u, h, jac, true),
     }
 }
 
@@ -69,6 +143,7 @@ fn to_m18(m: &nalgebra::DMatrix<f64>) -> M18 {
 #[allow(clippy::too_many_arguments)]
 fn projected(
     model: &Model,
+    contact: FootContact,
     data: &mut A1Data,
     mode: StanceSet,
     x: &State,
@@ -99,12 +174,9 @@ fn projected(
         }
         let (q, _, _, dd, buf) = data.parts_with_scratch();
         buf.copy_from_slice(vin.as_slice());
-        if want {
-            let d = impact_map_derivatives(model, dd, q, buf, mode)?;
-            Ok((V18::from_column_slice(d.v_plus.as_slice()), to_m18(d.v_plus_dq), to_m18(d.v_plus_dv)))
-        } else {
-            Ok((V18::from_column_slice(impact_map(model, dd, q, buf, mode)?.v_plus.as_slice()), M18::zeros(), M18::zeros()))
-        }
+        let p = stance_projection(model, dd, q, buf, mode, contact, want)?;
+        let v = V18::from_column_slice(p.v_plus.as_slice());
+        Ok((v, p.v_plus_dq.map_or_else(M18::zeros, to_m18), p.v_plus_dv.map_or_else(M18::zeros, to_m18)))
     };
     let (v_next, pq, pv) = project(data, &v_free)?;
     let (v_start, p0q, p0v) = if trapezoid { project(data, &v_now)? } else { (v_next, M18::zeros(), M18::zeros()) };
@@ -115,11 +187,8 @@ fn projected(
         let dvn_dq = pq + pv * fq * h;
         let dvn_dv = pv * (eye + fv * h);
         let dvn_du = pv * fu * h;
-        let (dw_dq, dw_dv, dw_du) = if trapezoid {
-            ((p0q + dvn_dq) * (0.5 * h), (p0v + dvn_dv) * (0.5 * h), dvn_du * (0.5 * h))
-        } else {
-            (dvn_dq * h, dvn_dv * h, dvn_du * h)
-        };
+        let (dw_dq, dw_dv, dw_du) =
+            if trapezoid { ((p0q + dvn_dq) * (0.5 * h), (p0v + dvn_dv) * (0.5 * h), dvn_du * (0.5 * h)) } else { (dvn_dq * h, dvn_dv * h, dvn_du * h) };
         write_jacobians(&dx, &StepDerivatives { dvn_dq, dvn_dv, dvn_du, dw_dq, dw_dv, dw_du }, a, b);
     }
     Ok(x_next)
@@ -204,6 +273,7 @@ fn trapezoid_euler(
 #[allow(clippy::too_many_arguments)]
 pub fn knot_forces(
     model: &Model,
+    contact: FootContact,
     data: &mut A1Data,
     mode: StanceSet,
     x: &State,
@@ -226,13 +296,13 @@ pub fn knot_forces(
     let acc = V18::from_column_slice(d.ddq.as_slice());
     let (fq, fv, fu) = (to_m18(d.ddq_dq), to_m18(d.ddq_dv), B18::from_fn(|r, c| d.minv[(r, 6 + c)]));
     buf.copy_from_slice((v_now + acc * h).as_slice());
-    let imp = impact_map_derivatives(model, dd, q, buf, mode)?;
+    let imp = stance_projection(model, dd, q, buf, mode, contact, true)?;
     for (i, fi) in f.iter_mut().enumerate() {
         *fi = imp.impulse[i] / h;
     }
-    if let Some((jx, ju)) = jac {
-        let idq = SMatrix::<f64, 12, NV>::from_fn(|r, c| imp.impulse_dq[(r, c)]);
-        let idv = SMatrix::<f64, 12, NV>::from_fn(|r, c| imp.impulse_dv[(r, c)]);
+    if let (Some((jx, ju)), Some(dq), Some(dv)) = (jac, imp.impulse_dq, imp.impulse_dv) {
+        let idq = SMatrix::<f64, 12, NV>::from_fn(|r, c| dq[(r, c)]);
+        let idv = SMatrix::<f64, 12, NV>::from_fn(|r, c| dv[(r, c)]);
         jx.fixed_view_mut::<12, NV>(0, 0).copy_from(&((idq + idv * fq * h) / h));
         jx.fixed_view_mut::<12, NV>(0, NV).copy_from(&(idv * (M18::identity() + fv * h) / h));
         ju.copy_from(&(idv * fu));

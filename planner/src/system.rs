@@ -24,7 +24,9 @@
 use crate::step::{self, StepModel};
 use dynamics::chart::{difference_state, integrate_state, integrate_state_jacobians, SdkChart, State, StateTangent};
 use dynamics::hybrid::{flow_jacobians, liftoff_saltation, simultaneous_touchdown_saltation};
-use dynamics::{foot_jacobians, impact_map, impact_map_derivatives, stance_dynamics, stance_dynamics_derivatives, Data, DynamicsError, Model, MotorMap, StanceSet};
+use dynamics::{
+    foot_jacobians, impact_map, impact_map_derivatives, stance_dynamics, stance_dynamics_derivatives, Data, DynamicsError, Model, MotorMap, StanceSet,
+};
 use hilqr::system::{GuardJacobian, InputMatrix, ResetJacobian, TangentMatrix};
 use hilqr::HybridSystem;
 use nalgebra::{DVector, SVector};
@@ -45,11 +47,49 @@ pub struct A1Settings {
     /// [`StepModel::ProjectedTrapezoid`], chosen from the one-knot prediction errors against
     /// the simulator (crate README).
     pub step: StepModel,
+    /// Whether the projected steps let a stance foot slide where its sticking impulse leaves
+    /// the friction cone. Default [`FootSlip::Sticking`] here; a problem sets it (and μ) from
+    /// its settings and rollout plant ([`crate::ProblemSettings::foot_slip`]).
+    pub foot_slip: FootSlip,
+    /// The friction coefficient μ of the model's feet (used when they may slide). Default the
+    /// simulator's.
+    pub friction: f64,
+}
+
+/// How the model's stance feet meet friction (the projected steps; the touchdown reset and
+/// the liftoff guard stay the sticking ones).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FootSlip {
+    /// Every stance foot stops whatever the friction it takes (the plastic impact map).
+    Sticking,
+    /// A foot outside the cone slides with its friction on the cone, free across its slip
+    /// direction ([`dynamics::SlideRows::Normal`]).
+    Free,
+    /// A foot outside the cone slides along its friction direction only
+    /// ([`dynamics::SlideRows::NormalAndLateral`]).
+    AlongFriction,
+    /// As [`FootSlip::Free`], linearised with the friction turning with the slip
+    /// ([`dynamics::SlideRows::Coulomb`]).
+    Coulomb,
 }
 
 impl Default for A1Settings {
     fn default() -> Self {
-        Self { grazing_speed: 0.05, step: StepModel::ProjectedTrapezoid }
+        Self { grazing_speed: 0.05, step: StepModel::ProjectedTrapezoid, foot_slip: FootSlip::Sticking, friction: sim::ContactParams::default().friction }
+    }
+}
+
+impl A1Settings {
+    /// The stance contact of the projected steps.
+    pub fn foot_contact(&self) -> step::FootContact {
+        use dynamics::SlideRows;
+        match self.foot_slip {
+            FootSlip::Sticking => step::FootContact::Sticking,
+            FootSlip::Free => step::FootContact::Coulomb { friction: self.friction, rows: SlideRows::Normal },
+            FootSlip::AlongFriction => step::FootContact::Coulomb { friction: self.friction, rows: SlideRows::NormalAndLateral },
+            FootSlip::Coulomb => step::FootContact::Coulomb { friction: self.friction, rows: SlideRows::Coulomb },
+        }
     }
 }
 
@@ -193,13 +233,7 @@ impl HybridSystem<NX, NDX, NUM_MOTORS> for A1 {
     type Data = A1Data;
 
     fn create_data(&self) -> A1Data {
-        A1Data {
-            dynamics: Data::new(&self.model),
-            q: DVector::zeros(NQ),
-            v: DVector::zeros(NV),
-            tau: DVector::zeros(NV),
-            spare: DVector::zeros(NV),
-        }
+        A1Data { dynamics: Data::new(&self.model), q: DVector::zeros(NQ), v: DVector::zeros(NV), tau: DVector::zeros(NV), spare: DVector::zeros(NV) }
     }
 
     fn integrate(&self, x: &State, dx: &StateTangent) -> State {
@@ -233,7 +267,16 @@ impl HybridSystem<NX, NDX, NUM_MOTORS> for A1 {
         f
     }
 
-    fn flow_jacobians(&self, data: &mut A1Data, mode: StanceSet, _t: f64, x: &State, u: &Torques, fx: &mut TangentMatrix<NDX>, fu: &mut InputMatrix<NDX, NUM_MOTORS>) {
+    fn flow_jacobians(
+        &self,
+        data: &mut A1Data,
+        mode: StanceSet,
+        _t: f64,
+        x: &State,
+        u: &Torques,
+        fx: &mut TangentMatrix<NDX>,
+        fu: &mut InputMatrix<NDX, NUM_MOTORS>,
+    ) {
         data.load(x, u);
         match flow_jacobians(&self.model, &mut data.dynamics, &data.q, &data.v, &data.tau, mode) {
             Ok(()) => {
@@ -336,6 +379,6 @@ impl HybridSystem<NX, NDX, NUM_MOTORS> for A1 {
         h: f64,
         jac: Option<(&mut TangentMatrix<NDX>, &mut InputMatrix<NDX, NUM_MOTORS>)>,
     ) -> Option<State> {
-        Some(step::discrete_step(self.settings.step, &self.model, data, mode, x, u, h, jac).unwrap_or_else(|_| Self::nan_state()))
+        Some(step::discrete_step(self.settings.step, self.settings.foot_contact(), &self.model, data, mode, x, u, h, jac).unwrap_or_else(|_| Self::nan_state()))
     }
 }

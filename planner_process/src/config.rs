@@ -76,6 +76,9 @@ pub struct PlannerConfig {
     /// in a file starts from `planner::A1Weights`' defaults for the keys it omits, so give
     /// `position-xy` there too.
     pub weights: planner::A1Weights,
+    /// Whether the backward pass's model lets stance feet slide (`planner::FootSlip`:
+    /// `sticking`, `free`, `along-friction`, `coulomb`). Default `planner::ProblemSettings`'.
+    pub foot_slip: planner::FootSlip,
 }
 
 impl PlannerConfig {
@@ -111,6 +114,7 @@ impl Default for PlannerConfig {
             gait_reference: None,
             gait_start_s: None,
             weights: Self::closed_loop_weights(),
+            foot_slip: p.foot_slip,
         }
     }
 }
@@ -146,6 +150,7 @@ impl PlannerConfig {
             step_sizes: self.step_sizes,
             first_batch: self.first_batch,
             weights: self.weights,
+            foot_slip: self.foot_slip,
             ..planner::ProblemSettings::default()
         };
         let budget = match clock {

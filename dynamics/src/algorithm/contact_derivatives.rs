@@ -215,13 +215,13 @@ fn kkt_partial<T: Scalar>(
 }
 
 /// `W = M⁻¹ Jᵀ` (first k columns) as `(J M⁻¹)ᵀ`, M⁻¹ being symmetric (`scratch`: k × nv rows).
-fn fill_w<T: Scalar>(minv: &DMatrix<T>, jac: &DMatrix<T>, k: usize, scratch: &mut DMatrix<T>, w: &mut DMatrix<T>) {
+pub(crate) fn fill_w<T: Scalar>(minv: &DMatrix<T>, jac: &DMatrix<T>, k: usize, scratch: &mut DMatrix<T>, w: &mut DMatrix<T>) {
     gemm(&mut scratch.rows_mut(0, k), T::one(), &jac.rows(0, k), minv, T::zero());
     w.columns_mut(0, k).tr_copy_from(&scratch.rows(0, k));
 }
 
 /// The active feet's 3-vectors of a 3·nfeet vector, packed in stance order.
-fn pack<T: Scalar>(model: &Model<T>, stance: StanceSet, full: &DVector<T>, out: &mut DVector<T>) {
+pub(crate) fn pack<T: Scalar>(model: &Model<T>, stance: StanceSet, full: &DVector<T>, out: &mut DVector<T>) {
     let mut r = 0;
     for f in 0..model.nfeet() {
         if stance.contains(f) {
@@ -234,7 +234,7 @@ fn pack<T: Scalar>(model: &Model<T>, stance: StanceSet, full: &DVector<T>, out: 
 }
 
 /// Packed rows (stance order) → rows `3f..3f+3` of a 3·nfeet × nv matrix, zeros elsewhere.
-fn scatter_rows<T: Scalar>(k: usize, row_foot: &[usize], packed: &DMatrix<T>, out: &mut DMatrix<T>) {
+pub(crate) fn scatter_rows<T: Scalar>(k: usize, row_foot: &[usize], packed: &DMatrix<T>, out: &mut DMatrix<T>) {
     out.fill(T::zero());
     for r in 0..k {
         let full = 3 * row_foot[r] + r % 3;
@@ -258,7 +258,7 @@ fn col3<T: Scalar>(jac: &DMatrix<T>, row: usize, c: usize) -> Vector3<T> {
 }
 
 /// `out −= ∂(J(q)ᵀ λ)/∂q` for world-frame forces λ (packed, stance order) held fixed.
-fn subtract_force_partial<T: Scalar>(
+pub(crate) fn subtract_force_partial<T: Scalar>(
     model: &Model<T>,
     ws: &DerivativeWorkspace<T>,
     jac: &DMatrix<T>,
@@ -337,7 +337,7 @@ fn foot_acceleration_partials<T: Scalar>(
 }
 
 /// `C_q = ∂_q(J v)` of the feet of `stance` (packed rows), with the world twists of the last core run.
-fn foot_velocity_partial<T: Scalar>(
+pub(crate) fn foot_velocity_partial<T: Scalar>(
     model: &Model<T>,
     ws: &DerivativeWorkspace<T>,
     positions: &[Vector3<T>],

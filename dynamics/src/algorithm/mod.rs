@@ -6,6 +6,7 @@ pub mod centroidal;
 pub mod cholesky;
 pub mod contact;
 pub mod contact_derivatives;
+pub mod coulomb_impact;
 pub mod crba;
 pub(crate) mod dense;
 pub mod feet;

@@ -96,14 +96,22 @@ pub fn dual_jacobian(
     let dq0 = q.map(Dual64::from_re);
     for j in 0..nv {
         let seed = |x: &DVector<f64>, on: bool| {
-            DVector::from_fn(x.len(), |i, _| Dual64::new(x[i], if on && i == j { 1.0 } else { 0.0 }))
+            DVector::from_fn(x.len(), |i, _| {
+                Dual64::new(x[i], if on && i == j { 1.0 } else { 0.0 })
+            })
         };
         let mut dq = dq0.clone();
         if wrt == 0 {
             let dir = seed(&DVector::zeros(nv), true);
             dynamics::integrate(&dmodel, &dq0, &dir, &mut dq).unwrap();
         }
-        let r = f(&dmodel, &mut ddata, &dq, &seed(v, wrt == 1), &seed(w, wrt == 2));
+        let r = f(
+            &dmodel,
+            &mut ddata,
+            &dq,
+            &seed(v, wrt == 1),
+            &seed(w, wrt == 2),
+        );
         for i in 0..rows {
             out[(i, j)] = r[i].eps;
         }
