@@ -359,6 +359,11 @@ where
 
     /// Rolls out `self.candidates` into the first slots through the engine's batch call.
     pub(super) fn rollout_candidates(&mut self) {
+        self.rollout_candidates_from(0);
+    }
+
+    /// Rolls out `self.candidates[from..]` into slots `from..` (the earlier slots keep theirs).
+    pub(super) fn rollout_candidates_from(&mut self, from: usize) {
         self.generation += 1;
         let st = self.settings;
         let spec = RolloutSpec { t0: self.reference.traj.t0, dt: self.reference.traj.dt, substeps: st.substeps.max(1), x0: self.x0, mode0: self.mode0 };
@@ -369,10 +374,10 @@ where
             rule: st.extension,
             iterate: (&self.reference.traj, &self.gains, 2 * self.generation),
             reference: with_reference.then_some((&self.reference_candidate.traj, &self.reference_candidate.gains, 2 * self.generation + 1)),
-            candidates: &self.candidates,
+            candidates: &self.candidates[from..],
         };
-        let count = self.candidates.len().min(self.slots.len());
-        self.rollout.rollout_batch(self.pool.as_deref(), &spec, &batch, &mut self.slots[..count]);
+        let end = self.candidates.len().min(self.slots.len());
+        self.rollout.rollout_batch(self.pool.as_deref(), &spec, &batch, &mut self.slots[from..end]);
     }
 
     /// Budget or explicit cancellation, if either has ended the solve.

@@ -91,14 +91,7 @@ where
     pub(super) fn build_candidates(&mut self, steps: std::ops::Range<usize>, extras: bool) {
         let ls = self.settings.line_search;
         self.candidates.clear();
-        // α by repeated multiplication, exactly as serial backtracking forms it.
-        let mut alpha = ls.alpha_init;
-        for i in 0..steps.end {
-            if i >= steps.start {
-                self.candidates.push(Candidate::Step(alpha));
-            }
-            alpha *= ls.alpha_factor;
-        }
+        self.append_step_candidates(steps);
         if extras && ls.include_zero_step {
             self.candidates.push(Candidate::Step(0.0));
         }
@@ -109,31 +102,50 @@ where
 
     /// One parallel batch through [`BatchRollout::rollout_batch`], then the selection. With
     /// `first_batch` set, the first batch holds only the largest step sizes (with α = 0 and the
-    /// reference); the smaller ones are rolled out only when it accepts nothing.
+    /// reference); the smaller ones are rolled out (into the next slots) unless the first batch
+    /// accepted a step α > 0, and the winner is then the best accepted over both batches. An accepted
+    /// α = 0 or reference alone does not end the search: it keeps (or restores) a policy the
+    /// solver already has, where a small step may still descend. A walking MPC solve that
+    /// stopped there repeated its iterate for half of its iterations (planner/README.md).
     pub(super) fn line_search_parallel(&mut self, red: &ExpectedReduction) -> LineSearchOutcome {
         let ls = self.settings.line_search;
         let staged = ls.first_batch > 0 && ls.first_batch < ls.max_tries;
         let first = if staged { ls.first_batch } else { ls.max_tries };
         self.build_candidates(0..first, true);
-        if let Some(outcome) = self.roll_out_and_select(red) {
-            return outcome;
+        let (mut best, stepped) = self.roll_out_and_select(red, 0, None);
+        if staged && !stepped {
+            let from = self.candidates.len();
+            self.append_step_candidates(first..ls.max_tries);
+            best = self.roll_out_and_select(red, from, best).0;
         }
-        if staged {
-            self.build_candidates(first..ls.max_tries, false);
-            if let Some(outcome) = self.roll_out_and_select(red) {
-                return outcome;
-            }
+        match best {
+            Some((slot, _)) => LineSearchOutcome::Accepted { slot, candidate: self.candidates[slot] },
+            None => LineSearchOutcome::Rejected,
         }
-        LineSearchOutcome::Rejected
     }
 
-    /// Rolls out `self.candidates` and returns the winner, if any candidate is accepted.
-    fn roll_out_and_select(&mut self, red: &ExpectedReduction) -> Option<LineSearchOutcome> {
+    /// Appends the step sizes α₀·fⁱ for i in `steps` to the candidate list (α by repeated
+    /// multiplication, exactly as serial backtracking forms it).
+    fn append_step_candidates(&mut self, steps: std::ops::Range<usize>) {
         let ls = self.settings.line_search;
+        let mut alpha = ls.alpha_init;
+        for i in 0..steps.end {
+            if i >= steps.start {
+                self.candidates.push(Candidate::Step(alpha));
+            }
+            alpha *= ls.alpha_factor;
+        }
+    }
+
+    /// Rolls out `self.candidates[from..]` into slots `from..` and returns the best accepted
+    /// candidate among them and `best` (slot, cost), ties going to the earlier one, and whether
+    /// a step α > 0 among them was accepted.
+    fn roll_out_and_select(&mut self, red: &ExpectedReduction, from: usize, mut best: Option<(usize, f64)>) -> (Option<(usize, f64)>, bool) {
+        let ls = self.settings.line_search;
+        let mut stepped = false;
         self.ensure_slots(self.candidates.len());
-        self.rollout_candidates();
-        let mut best: Option<(usize, f64)> = None;
-        for i in 0..self.candidates.len() {
+        self.rollout_candidates_from(from);
+        for i in from..self.candidates.len() {
             let candidate = self.candidates[i];
             let expected = match candidate {
                 Candidate::Step(a) => -red.at(a),
@@ -147,6 +159,7 @@ where
             let c = rollout_cost(&self.cost, &mut slot.buffer);
             let accepted = accepts(self.reference.traj.cost, c, expected, ls.accept_ratio);
             self.line_search_log.push(CandidateOutcome { candidate, cost: c, expected, accepted });
+            stepped |= accepted && matches!(candidate, Candidate::Step(a) if a > 0.0);
             if accepted && best.is_none_or(|(_, b)| c < b) {
                 best = Some((i, c));
                 if ls.selection == LineSearchSelection::FirstAccepted {
@@ -154,7 +167,7 @@ where
                 }
             }
         }
-        best.map(|(slot, _)| LineSearchOutcome::Accepted { slot, candidate: self.candidates[slot] })
+        (best, stepped)
     }
 
     /// The candidates of the last parallel line search or warm start, in order.
