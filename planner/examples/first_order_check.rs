@@ -5,7 +5,8 @@
 //! actual/predicted δJ(α) tends to 1 as α → 0.
 //!
 //! `cargo run --release -p planner --example first_order_check -- [--iterations N]
-//!   [--hold-per-knot] [--no-split] [--no-force-terms] [--friction MU] [--substeps M]`
+//!   [--hold-per-knot] [--no-split] [--no-force-terms] [--friction MU] [--substeps M]
+//!   [--settle] [--foot-slip sticking|free|along-friction|coulomb] [--velocity V]`
 use clap::Parser;
 use dynamics::StanceSet;
 use hilqr::rollout::{BatchRollout, Candidate, PolicyBatch, PolicyScratch, RolloutShape, RolloutSlot, RolloutSpec};
@@ -43,8 +44,8 @@ struct Args {
     /// Settle the start onto its stance set first, as the MPC does (stance feet at rest).
     #[arg(long)]
     settle: bool,
-    /// The backward pass's stance feet: sticking, free or along-friction.
-    #[arg(long, default_value = "sticking")]
+    /// The backward pass's stance feet: sticking, free (the default), along-friction or coulomb.
+    #[arg(long, default_value = "free")]
     foot_slip: String,
     /// Lateral start velocity, m/s.
     #[arg(long, default_value_t = 0.3)]

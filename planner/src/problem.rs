@@ -58,7 +58,9 @@ pub struct ProblemSettings {
     /// Rollout engine settings.
     pub rollout: SimRolloutSettings,
     /// Whether the backward pass's step lets stance feet slide, with the rollout plant's μ
-    /// (`rollout.plant.contact.friction`). Default [`FootSlip::Sticking`].
+    /// (`rollout.plant.contact.friction`). Default [`FootSlip::Free`]: the first-order
+    /// prediction of a solve from 0.3 m/s is right to 8 % with it and 26× too optimistic with
+    /// sticking feet (crate README, "Source 2 addressed").
     pub foot_slip: FootSlip,
 }
 
@@ -77,7 +79,7 @@ impl Default for ProblemSettings {
             convergence_tol: 1e-3,
             weights: A1Weights::default(),
             rollout: SimRolloutSettings::default(),
-            foot_slip: FootSlip::Sticking,
+            foot_slip: FootSlip::Free,
         }
     }
 }
