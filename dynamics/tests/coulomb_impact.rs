@@ -125,6 +125,7 @@ fn derivatives_with_the_slip_held_equal_dual_number_derivatives() {
             let d = coulomb_impact_map_derivatives(&model, &mut data, &q, &v, stance, 0.2, rows)
                 .unwrap();
             let slip = d.slip;
+            let d = d.impact;
             sliding_cases += usize::from(!slip.sliding.is_empty());
             let got: Vec<DMatrix<f64>> = [(d.v_plus_dq, d.impulse_dq), (d.v_plus_dv, d.impulse_dv)]
                 .iter()

@@ -80,36 +80,27 @@ fn stance_projection<'d>(
     contact: FootContact,
     want: bool,
 ) -> Result<Projection<'d>, DynamicsError> {
+    let with_derivatives = |d: dynamics::ImpactDerivatives<'d, f64>| Projection {
+        v_plus: d.v_plus,
+        impulse: d.impulse,
+        v_plus_dq: Some(d.v_plus_dq),
+        v_plus_dv: Some(d.v_plus_dv),
+        impulse_dq: Some(d.impulse_dq),
+        impulse_dv: Some(d.impulse_dv),
+    };
+    let value_only = |v_plus, impulse| Projection { v_plus, impulse, v_plus_dq: None, v_plus_dv: None, impulse_dq: None, impulse_dv: None };
     Ok(match (contact, want) {
-        (FootContact::Sticking, true) => {
-            let d = impact_map_derivatives(model, dd, q, v_minus, mode)?;
-            Projection {
-                v_plus: d.v_plus,
-                impulse: d.impulse,
-                v_plus_dq: Some(d.v_plus_dq),
-                v_plus_dv: Some(d.v_plus_dv),
-                impulse_dq: Some(d.impulse_dq),
-                impulse_dv: Some(d.impulse_dv),
-            }
-        }
+        (FootContact::Sticking, true) => with_derivatives(impact_map_derivatives(model, dd, q, v_minus, mode)?),
         (FootContact::Sticking, false) => {
             let d = impact_map(model, dd, q, v_minus, mode)?;
-            Projection { v_plus: d.v_plus, impulse: d.impulse, v_plus_dq: None, v_plus_dv: None, impulse_dq: None, impulse_dv: None }
+            value_only(d.v_plus, d.impulse)
         }
         (FootContact::Coulomb { friction, rows }, true) => {
-            let d = coulomb_impact_map_derivatives(model, dd, q, v_minus, mode, friction, rows)?;
-            Projection {
-                v_plus: d.v_plus,
-                impulse: d.impulse,
-                v_plus_dq: Some(d.v_plus_dq),
-                v_plus_dv: Some(d.v_plus_dv),
-                impulse_dq: Some(d.impulse_dq),
-                impulse_dv: Some(d.impulse_dv),
-            }
+            with_derivatives(coulomb_impact_map_derivatives(model, dd, q, v_minus, mode, friction, rows)?.impact)
         }
         (FootContact::Coulomb { friction, rows }, false) => {
             let d = coulomb_impact_map(model, dd, q, v_minus, mode, friction, rows)?;
-            Projection { v_plus: d.v_plus, impulse: d.impulse, v_plus_dq: None, v_plus_dv: None, impulse_dq: None, impulse_dv: None }
+            value_only(d.v_plus, d.impulse)
         }
     })
 }

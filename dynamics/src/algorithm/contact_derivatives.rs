@@ -141,8 +141,35 @@ pub fn impact_map_derivatives<'d, T: Scalar>(
 ) -> Result<ImpactDerivatives<'d, T>, DynamicsError> {
     check_v(model, "v_minus", v_minus)?;
     impact_map(model, data, q, v_minus, stance)?;
+    impulse_partials(model, data, q, v_minus, stance)?;
     let k = 3 * stance.len();
     let nv = model.nv;
+    let (jac, chol, minv) = (&data.contact.jacobian, &data.contact.delassus, &data.derivatives.minv);
+    let cd = &mut data.contact_derivatives;
+    kkt_partial(minv, jac, &cd.w, chol, k, &cd.id_q, &cd.c_q, &mut cd.y_q, &mut cd.dl_q, &mut cd.v_plus_dq);
+    // ∂Λ/∂v⁻ = −G⁻¹J, ∂v⁺/∂v⁻ = I + W ∂Λ/∂v⁻.
+    let nc = cd.dl_v.nrows();
+    cd.dl_v.rows_mut(0, k).copy_from(&jac.rows(0, k));
+    for c in 0..nv {
+        delassus_solve(chol, k, &mut cd.dl_v.as_mut_slice()[c * nc..c * nc + k]);
+    }
+    cd.dl_v.rows_mut(0, k).neg_mut();
+    cd.v_plus_dv.fill_with_identity();
+    gemm(&mut cd.v_plus_dv, T::one(), &cd.w.columns(0, k), &cd.dl_v.rows(0, k), T::one());
+    Ok(impact_derivatives_result(data, k))
+}
+
+/// What the derivatives of an impact map share, at the solution in `data` (v⁺ and the
+/// impulses Λ of `stance`, held): `C_q = ∂_q(J v⁺)` (packed rows of `c_q`),
+/// `ID_q = ∂_q(M Δv) − ∂_q(JᵀΛ)` (`id_q`), M⁻¹ (`data.derivatives.minv`) and `W = M⁻¹Jᵀ` (`w`).
+pub(crate) fn impulse_partials<T: Scalar>(
+    model: &Model<T>,
+    data: &mut Data<T>,
+    q: &DVector<T>,
+    v_minus: &DVector<T>,
+    stance: StanceSet,
+) -> Result<(), DynamicsError> {
+    let k = 3 * stance.len();
     let ws = &mut data.derivatives;
     let cd = &mut data.contact_derivatives;
     // C_q = ∂_q(J v⁺): world twists at v⁺.
@@ -157,30 +184,25 @@ pub fn impact_map_derivatives<'d, T: Scalar>(
     cd.id_q.copy_from(&ws.dtau_dq);
     subtract_force_partial(model, ws, &data.feet.jacobian, stance, &cd.lambda, &mut cd.id_q);
     fill_minv(model, &data.crba.ltdl, &mut ws.minv);
-    let (jac, chol, minv) = (&data.contact.jacobian, &data.contact.delassus, &ws.minv);
-    let cd = &mut *cd;
-    fill_w(minv, jac, k, &mut cd.dl_tau, &mut cd.w);
-    kkt_partial(minv, jac, &cd.w, chol, k, &cd.id_q, &cd.c_q, &mut cd.y_q, &mut cd.dl_q, &mut cd.v_plus_dq);
-    // ∂Λ/∂v⁻ = −G⁻¹J, ∂v⁺/∂v⁻ = I + W ∂Λ/∂v⁻.
-    let nc = cd.dl_v.nrows();
-    cd.dl_v.rows_mut(0, k).copy_from(&jac.rows(0, k));
-    for c in 0..nv {
-        delassus_solve(chol, k, &mut cd.dl_v.as_mut_slice()[c * nc..c * nc + k]);
-    }
-    cd.dl_v.rows_mut(0, k).neg_mut();
-    cd.v_plus_dv.fill_with_identity();
-    gemm(&mut cd.v_plus_dv, T::one(), &cd.w.columns(0, k), &cd.dl_v.rows(0, k), T::one());
+    fill_w(&ws.minv, &data.contact.jacobian, k, &mut cd.dl_tau, &mut cd.w);
+    Ok(())
+}
+
+/// The packed impulse rates (`dl_q`, `dl_v`, first k rows) scattered per foot, and the
+/// derivatives' references into `data`.
+pub(crate) fn impact_derivatives_result<T: Scalar>(data: &mut Data<T>, k: usize) -> ImpactDerivatives<'_, T> {
+    let cd = &mut data.contact_derivatives;
     let rf = &data.contact.row_foot;
     scatter_rows(k, rf, &cd.dl_q, &mut cd.impulse_dq);
     scatter_rows(k, rf, &cd.dl_v, &mut cd.impulse_dv);
-    Ok(ImpactDerivatives {
+    ImpactDerivatives {
         v_plus: &data.contact.v_plus,
         impulse: &data.contact.impulse,
         v_plus_dq: &cd.v_plus_dq,
         v_plus_dv: &cd.v_plus_dv,
         impulse_dq: &cd.impulse_dq,
         impulse_dv: &cd.impulse_dv,
-    })
+    }
 }
 
 /// Solves the differentiated KKT system for one argument: `y = M⁻¹ id`,
@@ -221,7 +243,7 @@ pub(crate) fn fill_w<T: Scalar>(minv: &DMatrix<T>, jac: &DMatrix<T>, k: usize, s
 }
 
 /// The active feet's 3-vectors of a 3·nfeet vector, packed in stance order.
-pub(crate) fn pack<T: Scalar>(model: &Model<T>, stance: StanceSet, full: &DVector<T>, out: &mut DVector<T>) {
+fn pack<T: Scalar>(model: &Model<T>, stance: StanceSet, full: &DVector<T>, out: &mut DVector<T>) {
     let mut r = 0;
     for f in 0..model.nfeet() {
         if stance.contains(f) {
@@ -234,7 +256,7 @@ pub(crate) fn pack<T: Scalar>(model: &Model<T>, stance: StanceSet, full: &DVecto
 }
 
 /// Packed rows (stance order) → rows `3f..3f+3` of a 3·nfeet × nv matrix, zeros elsewhere.
-pub(crate) fn scatter_rows<T: Scalar>(k: usize, row_foot: &[usize], packed: &DMatrix<T>, out: &mut DMatrix<T>) {
+fn scatter_rows<T: Scalar>(k: usize, row_foot: &[usize], packed: &DMatrix<T>, out: &mut DMatrix<T>) {
     out.fill(T::zero());
     for r in 0..k {
         let full = 3 * row_foot[r] + r % 3;
@@ -258,7 +280,7 @@ fn col3<T: Scalar>(jac: &DMatrix<T>, row: usize, c: usize) -> Vector3<T> {
 }
 
 /// `out −= ∂(J(q)ᵀ λ)/∂q` for world-frame forces λ (packed, stance order) held fixed.
-pub(crate) fn subtract_force_partial<T: Scalar>(
+fn subtract_force_partial<T: Scalar>(
     model: &Model<T>,
     ws: &DerivativeWorkspace<T>,
     jac: &DMatrix<T>,
@@ -337,7 +359,7 @@ fn foot_acceleration_partials<T: Scalar>(
 }
 
 /// `C_q = ∂_q(J v)` of the feet of `stance` (packed rows), with the world twists of the last core run.
-pub(crate) fn foot_velocity_partial<T: Scalar>(
+fn foot_velocity_partial<T: Scalar>(
     model: &Model<T>,
     ws: &DerivativeWorkspace<T>,
     positions: &[Vector3<T>],

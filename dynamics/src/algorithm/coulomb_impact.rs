@@ -21,10 +21,9 @@
 use super::aba_derivatives::fill_minv;
 use super::contact::{scatter, StanceSet};
 use super::contact_derivatives::{
-    fill_w, foot_velocity_partial, pack, scatter_rows, subtract_force_partial,
+    fill_w, impact_derivatives_result, impulse_partials, ImpactDerivatives,
 };
 use super::impact::impact_map;
-use super::rnea_derivatives::rnea_derivatives_core;
 use crate::algorithm::dense::gemm;
 use crate::configuration::check_v;
 use crate::data::Data;
@@ -94,18 +93,8 @@ pub struct CoulombImpactSolution<'d, T: Scalar> {
 /// The results of [`coulomb_impact_map_derivatives`] (references into `data`).
 #[derive(Debug)]
 pub struct CoulombImpactDerivatives<'d, T: Scalar> {
-    /// v⁺.
-    pub v_plus: &'d DVector<T>,
-    /// Impulse per foot, world.
-    pub impulse: &'d DVector<T>,
-    /// ∂v⁺/∂q (tangent space), nv × nv.
-    pub v_plus_dq: &'d DMatrix<T>,
-    /// ∂v⁺/∂v⁻, nv × nv.
-    pub v_plus_dv: &'d DMatrix<T>,
-    /// ∂Λ/∂q, 3·nfeet × nv.
-    pub impulse_dq: &'d DMatrix<T>,
-    /// ∂Λ/∂v⁻, 3·nfeet × nv.
-    pub impulse_dv: &'d DMatrix<T>,
+    /// v⁺, Λ and their derivatives, as for the plastic map.
+    pub impact: ImpactDerivatives<'d, T>,
     /// The slip the derivatives hold fixed.
     pub slip: Slip<T>,
 }
@@ -164,17 +153,9 @@ pub fn coulomb_impact_map_derivatives<'d, T: Scalar>(
 ) -> Result<CoulombImpactDerivatives<'d, T>, DynamicsError> {
     let (slip, p) = solve(model, data, q, v_minus, stance, friction, rows, None)?;
     let Some(p) = p else {
-        let d =
+        let impact =
             super::contact_derivatives::impact_map_derivatives(model, data, q, v_minus, stance)?;
-        return Ok(CoulombImpactDerivatives {
-            v_plus: d.v_plus,
-            impulse: d.impulse,
-            v_plus_dq: d.v_plus_dq,
-            v_plus_dv: d.v_plus_dv,
-            impulse_dq: d.impulse_dq,
-            impulse_dv: d.impulse_dv,
-            slip,
-        });
+        return Ok(CoulombImpactDerivatives { impact, slip });
     };
     let k = 3 * stance.len();
     let nv = model.nv;
@@ -193,36 +174,9 @@ pub fn coulomb_impact_map_derivatives<'d, T: Scalar>(
         }
         _ => p,
     };
-    let ws = &mut data.derivatives;
+    impulse_partials(model, data, q, v_minus, stance)?;
+    let (jac, minv) = (&data.contact.jacobian, &data.derivatives.minv);
     let cd = &mut data.contact_derivatives;
-    // C_q = ∂_q(J v⁺), then ID_q = ∂_q(M Δv) − ∂_q(Jᵀ Λ) with the mixed impulses held.
-    cd.tmp.fill(T::zero());
-    rnea_derivatives_core(
-        model,
-        &mut data.kinematics,
-        ws,
-        q,
-        Some(&data.contact.v_plus),
-        &cd.tmp,
-        false,
-    )?;
-    foot_velocity_partial(model, ws, &data.feet.position, stance, &mut cd.c_q);
-    cd.tmp.copy_from(&data.contact.v_plus);
-    cd.tmp -= v_minus;
-    rnea_derivatives_core(model, &mut data.kinematics, ws, q, None, &cd.tmp, false)?;
-    pack(model, stance, &data.contact.impulse, &mut cd.lambda);
-    cd.id_q.copy_from(&ws.dtau_dq);
-    subtract_force_partial(
-        model,
-        ws,
-        &data.feet.jacobian,
-        stance,
-        &cd.lambda,
-        &mut cd.id_q,
-    );
-    fill_minv(model, &data.crba.ltdl, &mut ws.minv);
-    let (jac, minv) = (&data.contact.jacobian, &ws.minv);
-    fill_w(minv, jac, k, &mut cd.dl_tau, &mut cd.w);
     // ∂Λ/∂q = P (J y − C_q), y = M⁻¹ ID_q; ∂v⁺/∂q = W ∂Λ/∂q − y.
     gemm(&mut cd.y_q, T::one(), minv, &cd.id_q, T::zero());
     let mut r = cd.dl_v.rows_mut(0, k);
@@ -249,17 +203,8 @@ pub fn coulomb_impact_map_derivatives<'d, T: Scalar>(
         &cd.dl_v.rows(0, k),
         T::one(),
     );
-    let rf = &data.contact.row_foot;
-    scatter_rows(k, rf, &cd.dl_q, &mut cd.impulse_dq);
-    scatter_rows(k, rf, &cd.dl_v, &mut cd.impulse_dv);
-    debug_assert_eq!(cd.v_plus_dv.nrows(), nv);
     Ok(CoulombImpactDerivatives {
-        v_plus: &data.contact.v_plus,
-        impulse: &data.contact.impulse,
-        v_plus_dq: &cd.v_plus_dq,
-        v_plus_dv: &cd.v_plus_dv,
-        impulse_dq: &cd.impulse_dq,
-        impulse_dv: &cd.impulse_dv,
+        impact: impact_derivatives_result(data, k),
         slip,
     })
 }
