@@ -33,7 +33,6 @@ fn a_staged_search_converges_to_the_one_batch_solution() {
 /// while it accepts the reference.
 #[test]
 fn a_first_batch_that_accepts_only_the_reference_or_alpha_zero_goes_on_to_the_small_steps() {
-    use hilqr::rollout::Candidate;
     let (mut solver, x0, seed) = table1_problem(1, 1, Table1Method::Xi);
     solver.settings.line_search = LineSearchSettings::parallel(12);
     solver.solve(&x0, hilqr::systems::BallMode::Falling, &seed).expect("one-batch solve");
