@@ -65,8 +65,20 @@ pub struct JitterWindow {
 
 impl JitterWindow {
     /// A window of up to `capacity` samples; a sample above `deadline_us` counts as a miss.
+    ///
+    /// Both buffers are written once here, so that their pages are resident before the control
+    /// loop starts: a fresh allocation is only mapped, and filling it later would page-fault in
+    /// the loop and grow the process's RSS until the window is full (1 << 17 samples fill in
+    /// 131 s at 1 kHz, which a soak reads as a leak).
     pub fn new(capacity: usize, deadline_us: f64) -> Self {
-        Self { samples_us: Vec::with_capacity(capacity), scratch: Vec::with_capacity(capacity), capacity, deadline_us, misses: 0, iterations: 0 }
+        let mut samples_us = Vec::with_capacity(capacity);
+        let mut scratch = Vec::with_capacity(capacity);
+        for v in [&mut samples_us, &mut scratch] {
+            v.resize(capacity, f64::NAN);
+            std::hint::black_box(v.as_mut_slice());
+            v.clear();
+        }
+        Self { samples_us, scratch, capacity, deadline_us, misses: 0, iterations: 0 }
     }
 
     /// Record one iteration's jitter (or wake-to-done time), µs.
@@ -133,6 +145,30 @@ mod tests {
         assert_eq!(s.jitter_max_us, 500.0);
         assert!((s.jitter_p50_us - 50.0).abs() <= 1.0);
         assert_eq!(w.iterations(), 0);
+    }
+
+    /// Pages of `v`'s allocation that are resident (mincore), and all of them.
+    fn resident_pages(v: &Vec<f64>) -> (usize, usize) {
+        let page = unsafe { libc::sysconf(libc::_SC_PAGESIZE) } as usize;
+        let start = v.as_ptr() as usize / page * page;
+        let end = (v.as_ptr() as usize + v.capacity() * 8).div_ceil(page) * page;
+        let pages = (end - start) / page;
+        let mut vec = vec![0u8; pages];
+        // SAFETY: [start, end) covers one live allocation (page-aligned outward, within its
+        // mapping for an mmap-backed block), and `vec` has one byte per page.
+        let rc = unsafe { libc::mincore(start as *mut libc::c_void, end - start, vec.as_mut_ptr()) };
+        assert_eq!(rc, 0, "mincore");
+        (vec.iter().filter(|&&b| b & 1 == 1).count(), pages)
+    }
+
+    #[test]
+    fn a_new_window_is_resident_before_the_loop_fills_it() {
+        // 1 << 17 samples = 1 MiB per buffer, mmap-backed: only mapped until written.
+        let w = JitterWindow::new(1 << 17, 100.0);
+        for v in [&w.samples_us, &w.scratch] {
+            let (resident, pages) = resident_pages(v);
+            assert_eq!(resident, pages, "{resident} of {pages} pages resident");
+        }
     }
 
     #[test]
