@@ -107,6 +107,13 @@ pub trait Cost<M, const NX: usize, const NDX: usize, const NU: usize> {
     fn has_transition_cost(&self) -> bool {
         false
     }
+    /// Whether every running, transition and terminal value is ≥ 0 (sums of squares and hinge
+    /// penalties with non-negative weights). Then a rollout's partial cost is a lower bound of
+    /// its cost, and the line search may abandon a candidate once the partial cost exceeds what
+    /// acceptance allows ([`crate::rollout::budget`]). Default: false (never abandoned).
+    fn terms_are_nonnegative(&self) -> bool {
+        false
+    }
     /// J_Nj at the pre-event state of a transition `from → to` at time `t`.
     fn transition(&self, _from: M, _to: M, _t: f64, _x_minus: &State<NX>) -> f64 {
         0.0
@@ -116,6 +123,13 @@ pub trait Cost<M, const NX: usize, const NDX: usize, const NU: usize> {
         out.vx.fill(0.0);
         out.vxx.fill(0.0);
     }
+}
+
+/// A square matrix that is diagonal with entries ≥ 0, so that its quadratic form is never
+/// negative: the check behind [`Cost::terms_are_nonnegative`] for quadratic costs (a general
+/// PSD weight would also do, but is not recognised: false is always safe).
+pub fn nonnegative_diagonal<const N: usize>(m: &SMatrix<f64, N, N>) -> bool {
+    (0..N).all(|i| (0..N).all(|j| if i == j { m[(i, i)] >= 0.0 } else { m[(i, j)] == 0.0 }))
 }
 
 /// The paper's Sec. V objective on a vector-space state:
@@ -156,6 +170,9 @@ impl<M, const N: usize, const NU: usize> Cost<M, N, N, NU> for InputEffortCost<N
     }
     fn has_transition_cost(&self) -> bool {
         self.per_transition != 0.0
+    }
+    fn terms_are_nonnegative(&self) -> bool {
+        nonnegative_diagonal(&self.r) && nonnegative_diagonal(&self.q_terminal) && self.per_transition >= 0.0
     }
     fn transition(&self, _from: M, _to: M, _t: f64, _x: &State<N>) -> f64 {
         self.per_transition
@@ -202,5 +219,8 @@ where
         let q2 = self.q_terminal + self.q_terminal.transpose();
         out.vx = q2 * d;
         out.vxx = q2;
+    }
+    fn terms_are_nonnegative(&self) -> bool {
+        nonnegative_diagonal(&self.r) && nonnegative_diagonal(&self.q_terminal)
     }
 }

@@ -22,13 +22,13 @@ fn an_early_impact_follows_the_backward_extension_and_records_its_gain_knot() {
     let gains = Gains::<2, 1>::new(n);
     let mut slots = vec![new_slot()];
     let candidates = [Candidate::Step(0.0)];
-    let batch = PolicyBatch { system: &ball, integrator: &integ, rule: ExtensionRule::None, iterate: (&base, &gains, 1), reference: None, candidates: &candidates };
+    let batch = PolicyBatch { system: &ball, integrator: &integ, rule: ExtensionRule::None, iterate: (&base, &gains, 1), reference: None, candidates: &candidates, budget: None };
     let spec = RolloutSpec { t0: 0.0, dt, substeps: 1, x0: Vector2::new(1.0, 0.0), mode0: BallMode::Falling };
     engine.rollout_batch(None, &spec, &batch, &mut slots);
     let base = slots[0].buffer.traj.clone();
     assert_eq!(base.all_events().next().unwrap().0, 45);
     // From 0.8 m the ball lands at ≈ 0.404 s (step 40), rising while the base still falls.
-    let batch = PolicyBatch { system: &ball, integrator: &integ, rule: ExtensionRule::ByMode, iterate: (&base, &gains, 2), reference: None, candidates: &candidates };
+    let batch = PolicyBatch { system: &ball, integrator: &integ, rule: ExtensionRule::ByMode, iterate: (&base, &gains, 2), reference: None, candidates: &candidates, budget: None };
     let spec = RolloutSpec { x0: Vector2::new(0.8, 0.0), ..spec };
     let mut slots = vec![new_slot()];
     engine.rollout_batch(None, &spec, &batch, &mut slots);

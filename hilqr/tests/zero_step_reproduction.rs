@@ -43,6 +43,7 @@ fn the_zero_step_candidate_reproduces_an_iterate_that_bounces_inside_a_step() {
         iterate: (&traj, &gains, 3),
         reference: None,
         candidates: &candidates,
+        budget: None,
     };
     let spec = RolloutSpec { t0: 0.0, dt, substeps: st.substeps, x0, mode0: BallMode::Falling };
     engine.rollout_batch(None, &spec, &batch, &mut slots);

@@ -11,7 +11,8 @@
 //! The iterate timed is the one a 1 m/s lateral start reaches after 4 iterations (it has
 //! contact events, so saltation matrices are part of it). Components are medians of repeated
 //! calls on the same data; iteration times are medians over the iterations of real solves
-//! (the difference of consecutive `wall_time`s). Timing figures vary with the load of this
+//! (the difference of consecutive `wall_time`s), with the line search's early stop (the default)
+//! and without it, alternated. Timing figures vary with the load of this
 //! 2-core machine; quote medians and the same run's ratios.
 //!
 //! `cargo run --release -p planner --example a1_bench -- --json`
@@ -42,6 +43,9 @@ struct Args {
     /// Repetitions per component.
     #[arg(long, default_value_t = 15)]
     reps: usize,
+    /// Rounds of real solves, alternating with and without early stop.
+    #[arg(long, default_value_t = 3)]
+    rounds: usize,
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -132,7 +136,7 @@ fn components(a1: &A1, settings: &ProblemSettings, is_fast: bool, pool: &Arc<ray
     let mut tag = 10u64;
     let rollouts = time_ms(reps, || {
         tag += 2;
-        let batch = PolicyBatch { system: a1, integrator: &st.integrator, rule: st.extension, iterate: (&traj, &gains, tag), reference: Some((&rc.traj, &rc.gains, tag + 1)), candidates: &candidates };
+        let batch = PolicyBatch { system: a1, integrator: &st.integrator, rule: st.extension, iterate: (&traj, &gains, tag), reference: Some((&rc.traj, &rc.gains, tag + 1)), candidates: &candidates, budget: None };
         engine.rollout_batch(Some(pool), &spec, &batch, &mut slots);
     });
     let scoring = time_ms(reps, || {
@@ -155,24 +159,42 @@ fn components(a1: &A1, settings: &ProblemSettings, is_fast: bool, pool: &Arc<ray
     })
 }
 
-/// Median wall time per iteration of real solves from several lateral starts.
-fn iteration_ms(a1: &A1, settings: &ProblemSettings, is_fast: bool, pool: &Arc<rayon::ThreadPool>) -> (f64, usize) {
-    let mut times = Vec::new();
+/// Wall times (ms) of the iterations of real solves from several lateral starts, with the line
+/// search's early stop on or off, and the rollouts (abandoned, scored).
+fn iteration_times(a1: &A1, settings: &ProblemSettings, is_fast: bool, pool: &Arc<rayon::ThreadPool>, early_stop: bool) -> (Vec<f64>, usize, usize) {
+    let (mut times, mut abandoned, mut scored) = (Vec::new(), 0, 0);
     for vy in [0.3, 0.6, 1.0] {
         let s = ProblemSettings { max_iterations: 8, ..*settings };
         let mut p = TrackingProblem::stand(a1, &s, Some(Arc::clone(pool))).expect("problem");
         if is_fast {
             fast_solver_settings(&mut p.solver.settings);
         }
+        p.solver.settings.line_search.early_stop = early_stop;
         let mut x0 = p.stand.x;
         x0[NQ + 1] = vy;
         let r = p.solve(&x0, StanceSet::ALL4).expect("solve");
         for w in r.history.windows(2) {
             times.push((w[1].wall_time - w[0].wall_time).as_secs_f64() * 1e3);
         }
+        abandoned += r.history.iter().map(|h| h.line_search.abandoned).sum::<usize>();
+        scored += r.history.iter().map(|h| h.line_search.scored).sum::<usize>();
     }
-    let n = times.len();
-    (median(times), n)
+    (times, abandoned, scored)
+}
+
+/// Per-iteration medians with and without early stop, runs alternated `rounds` times so that a
+/// change of load hits both alike: (with, without, iterations per run, abandoned share).
+fn iteration_ms(a1: &A1, settings: &ProblemSettings, is_fast: bool, pool: &Arc<rayon::ThreadPool>, rounds: usize) -> (f64, f64, usize, f64) {
+    let (mut with, mut without, mut n, mut abandoned, mut scored) = (Vec::new(), Vec::new(), 0, 0, 0);
+    for _ in 0..rounds {
+        let (t, a, s) = iteration_times(a1, settings, is_fast, pool, true);
+        n = t.len();
+        with.extend(t);
+        abandoned += a;
+        scored += s;
+        without.extend(iteration_times(a1, settings, is_fast, pool, false).0);
+    }
+    (median(with), median(without), n, abandoned as f64 / scored.max(1) as f64)
 }
 
 fn main() {
@@ -185,8 +207,8 @@ fn main() {
     a1_fast.settings.step = planner::StepModel::ProjectedEuler;
     let paper_c = components(&a1, &paper(), false, &pool, args.reps);
     let fast_c = components(&a1_fast, &fast(), true, &pool, args.reps);
-    let (paper_it, n_paper) = iteration_ms(&a1, &paper(), false, &pool);
-    let (fast_it, n_fast) = iteration_ms(&a1_fast, &fast(), true, &pool);
+    let (paper_it, paper_full, n_paper, paper_abandoned) = iteration_ms(&a1, &paper(), false, &pool, args.rounds);
+    let (fast_it, fast_full, n_fast, fast_abandoned) = iteration_ms(&a1_fast, &fast(), true, &pool, args.rounds);
     println!("one HiLQR iteration on the A1, 50 knots, {} threads (medians, ms)", args.threads);
     for (name, c) in [("paper", &paper_c), ("fast", &fast_c)] {
         println!(
@@ -196,6 +218,11 @@ fn main() {
         );
     }
     println!("per iteration of real solves: paper {paper_it:.2} ms ({n_paper} iterations), fast {fast_it:.2} ms ({n_fast} iterations)");
+    println!(
+        "  without early stop: paper {paper_full:.2} ms, fast {fast_full:.2} ms (rollouts abandoned with it: paper {:.0} %, fast {:.0} %)",
+        100.0 * paper_abandoned,
+        100.0 * fast_abandoned
+    );
     if args.json {
         println!(
             "{}",
@@ -203,6 +230,11 @@ fn main() {
                 "threads": args.threads,
                 "paper_ms_per_iteration": paper_it,
                 "fast_ms_per_iteration": fast_it,
+                "paper_ms_per_iteration_without_early_stop": paper_full,
+                "fast_ms_per_iteration_without_early_stop": fast_full,
+                "paper_abandoned_share": paper_abandoned,
+                "fast_abandoned_share": fast_abandoned,
+                "rounds": args.rounds,
                 "linearize_ms": paper_c["linearize_ms"],
                 "saltation_ms": paper_c["saltation_ms"],
                 "riccati_ms": paper_c["riccati_ms"],

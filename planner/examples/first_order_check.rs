@@ -107,8 +107,15 @@ fn main() {
         .map(|_| RolloutSlot::new(&shape, PolicyScratch::new(a1.create_data(), 64, n), engine.create_workspace(&shape), StanceSet::ALL4))
         .collect();
     let spec = RolloutSpec { t0: 0.0, dt: traj.dt, substeps: st.substeps, x0, mode0: StanceSet::ALL4 };
-    let batch =
-        PolicyBatch { system: &a1, integrator: &st.integrator, rule: st.extension, iterate: (&traj, &gains, 999), reference: None, candidates: &candidates };
+    let batch = PolicyBatch {
+        system: &a1,
+        integrator: &st.integrator,
+        rule: st.extension,
+        iterate: (&traj, &gains, 999),
+        reference: None,
+        candidates: &candidates,
+        budget: None,
+    };
     engine.rollout_batch(Some(&pool), &spec, &batch, &mut slots);
     let j_zero = rollout_cost(&p.solver.cost, &mut slots[alphas.len() - 1].buffer);
     {

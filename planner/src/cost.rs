@@ -390,6 +390,10 @@ impl Cost<StanceSet, NX, NDX, NUM_MOTORS> for A1Cost {
         self.running_expansion_in_mode(k, x, u, mode, transitions, out);
         self.add_force_expansion(k, mode, x, u, forces, out);
     }
+    fn terms_are_nonnegative(&self) -> bool {
+        let w = &self.weights;
+        self.tracking.terms_are_nonnegative() && [w.barrier_weight, w.normal_force_weight, w.friction_weight, w.internal_force_weight].iter().all(|&v| v >= 0.0)
+    }
     fn observe_iterate(&mut self, iterate: &RolloutBuffer<StanceSet, NX, NUM_MOTORS>) {
         if iterate.forces_per_knot < 3 * NUM_LEGS {
             return;

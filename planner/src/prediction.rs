@@ -62,7 +62,8 @@ pub fn rollout_once(
     traj.us[0] = *u;
     let gains = Gains::<NDX, NUM_MOTORS>::new(1);
     let integ = IntegratorSettings { method: StepMethod::Exact, ..Default::default() };
-    let policy = LinearPolicy { system: a1, integrator: &integ, rule: hilqr::ExtensionRule::None, traj: &traj, gains: &gains, alpha: 0.0, tag: 1 };
+    let policy =
+        LinearPolicy { system: a1, integrator: &integ, rule: hilqr::ExtensionRule::None, traj: &traj, gains: &gains, alpha: 0.0, tag: 1, budget: None };
     let mut scratch = PolicyScratch::new(a1.create_data(), 4, 1);
     let mut ws = engine.create_workspace(&shape);
     let mut out = RolloutBuffer::new(&shape, 0.0, dt, mode);

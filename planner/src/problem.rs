@@ -49,6 +49,10 @@ pub struct ProblemSettings {
     /// the largest step sizes (with α = 0 and the target), the rest only if none is accepted
     /// (`hilqr::solver::LineSearchSettings::first_batch`). 0 (default): all at once, as IV-B.
     pub first_batch: usize,
+    /// Abandon a line-search rollout once its partial cost shows it cannot be accepted
+    /// (`hilqr::solver::LineSearchSettings::early_stop`; the A1 cost's terms are non-negative).
+    /// The same iterates either way. Default true.
+    pub early_stop: bool,
     /// Iteration cap. Default 30.
     pub max_iterations: usize,
     /// Converged when |δJ| ≤ this. Default 1e-3.
@@ -75,6 +79,7 @@ impl Default for ProblemSettings {
             extension: ExtensionRule::ByModeWithin { window_ms: 50 },
             step_sizes: 12,
             first_batch: 0,
+            early_stop: true,
             max_iterations: 30,
             convergence_tol: 1e-3,
             weights: A1Weights::default(),
@@ -100,6 +105,7 @@ impl ProblemSettings {
         };
         s.line_search.mode = LineSearchMode::Parallel;
         s.line_search.first_batch = self.first_batch;
+        s.line_search.early_stop = self.early_stop;
         s.integrator.method = StepMethod::Exact;
         s
     }

@@ -19,7 +19,9 @@
 //!   used, and the mean contact force of each foot (world, 12 entries); per substep (the
 //!   trajectory's trace): the state, the mode and the torque the motors applied;
 //! - a simulator fault (quarantine), dropped events or a non-finite input is an error, and the
-//!   line search skips that candidate.
+//!   line search skips that candidate; the simulator stops at the first error, and once a
+//!   candidate's cost budget is spent (each step is charged at the next knot's first substep,
+//!   when its forces and events are complete).
 
 use crate::system::{Torques, A1};
 use dynamics::chart::State;
@@ -33,6 +35,7 @@ use robot::{NDX, NQ, NUM_LEGS, NUM_MOTORS, NV, NX};
 use sim::batch::{PolicyInput, RolloutSpec as SimSpec, RolloutWorkspace};
 use sim::command::{MotorCommand, MotorTarget};
 use sim::{SimParams, SimState};
+use std::ops::ControlFlow;
 use std::sync::Arc;
 
 /// Knot interval a workspace starts with; each rollout sets the spec's.
@@ -235,14 +238,23 @@ impl BatchRollout<StanceSet, NX, NDX, NUM_MOTORS> for SimRollout {
         {
             let out = &mut *out;
             let rec = &mut rec;
+            let mut spent = 0.0;
             let mut apply = |input: &PolicyInput<'_>, command: &mut MotorCommand| {
                 if rec.failure.is_some() {
-                    return;
+                    return ControlFlow::Break(());
                 }
                 let (k, j) = (input.knot, input.substep % m);
                 let x = state_of(input.state);
                 if input.substep > 0 {
                     rec.observe(input.substep, &x, input.contact_mask, out);
+                }
+                // Step k − 1 is complete now (its last substep's events were just confirmed).
+                if let (Some(budget), Some(f)) = (&policy.budget, input.previous_knot_force) {
+                    let forces: [f64; 3 * NUM_LEGS] = std::array::from_fn(|i| f[i / 3][i % 3]);
+                    if let Err(e) = budget.charge(&mut spent, out, k - 1, &forces) {
+                        rec.failure = Some(e);
+                        return ControlFlow::Break(());
+                    }
                 }
                 let mode = StanceSet(rec.mode as u32);
                 if j == 0 {
@@ -250,14 +262,14 @@ impl BatchRollout<StanceSet, NX, NDX, NUM_MOTORS> for SimRollout {
                 }
                 if j > 0 && !every {
                     *command = held;
-                    return;
+                    return ControlFlow::Continue(());
                 }
                 let t = spec.t0 + input.substep as f64 * h;
                 let q = PolicyQuery { knot: k, substep: j, substeps: m, t, x, mode, transitions: rec.count };
                 let p = policy.evaluate(scratch, &q);
                 if !p.u.iter().all(|v| v.is_finite()) {
                     rec.failure = Some(RolloutError::NonFiniteInput { knot: k });
-                    return;
+                    return ControlFlow::Break(());
                 }
                 let gain = &policy.gains.K[p.gain_knot];
                 let mut applied = Torques::zeros();
@@ -281,8 +293,9 @@ impl BatchRollout<StanceSet, NX, NDX, NUM_MOTORS> for SimRollout {
                     held = *command;
                 }
                 out.record_substep(k, j, &x, mode, &p.u);
+                ControlFlow::Continue(())
             };
-            ws.sim.run(0, &ws.start, &mut apply).map_err(|_| RolloutError::Engine { knot: 0, what: "invalid start state" })?;
+            ws.sim.run_until(0, &ws.start, &mut apply).map_err(|_| RolloutError::Engine { knot: 0, what: "invalid start state" })?;
         }
         let sim_out = ws.sim.output();
         let x_end = {

@@ -59,7 +59,7 @@ fn one_iteration_allocates_nothing() {
     let gains = p.solver.gains().clone();
     let spec = RolloutSpec { t0: 0.0, dt: traj.dt, substeps: st.substeps, x0, mode0: StanceSet::ALL4 };
     let run = |tag: u64, slots: &mut [_]| {
-        let batch = PolicyBatch { system: &a1, integrator: &st.integrator, rule: st.extension, iterate: (&traj, &gains, tag), reference: Some((&rc.traj, &rc.gains, tag + 1)), candidates: &candidates };
+        let batch = PolicyBatch { system: &a1, integrator: &st.integrator, rule: st.extension, iterate: (&traj, &gains, tag), reference: Some((&rc.traj, &rc.gains, tag + 1)), candidates: &candidates, budget: None };
         engine.rollout_batch(Some(&pool), &spec, &batch, slots);
     };
     run(100, &mut slots); // warm-up: first touches of every buffer

@@ -74,3 +74,47 @@ fn the_solve_is_bit_identical_on_one_and_two_threads() {
     assert_eq!(t1.modes, t2.modes);
     assert_eq!(p1.solver.gains().K, p2.solver.gains().K);
 }
+
+/// `LineSearchSettings::early_stop`: a line-search rollout is abandoned once its partial cost
+/// exceeds what acceptance allows. From 1.0 m/s (contact changes, many rejected step sizes) the
+/// solve abandons rollouts, and every iterate, gain and cost is the same bits as without it.
+#[test]
+fn abandoning_hopeless_candidates_changes_no_bit_of_the_solve() {
+    let a1 = A1::a1().unwrap();
+    let run = |early_stop: bool| {
+        let settings = ProblemSettings { max_iterations: 6, ..ProblemSettings::default() };
+        let mut p = TrackingProblem::stand(&a1, &settings, pool(2)).unwrap();
+        p.solver.settings.line_search.early_stop = early_stop;
+        let mut x0 = p.stand.x;
+        x0[NQ + 1] = 1.0;
+        let r = p.solve(&x0, StanceSet::ALL4).unwrap();
+        (r, p)
+    };
+    let (full, pf) = run(false);
+    let (early, pe) = run(true);
+    let abandoned = |r: &hilqr::SolveReport<StanceSet>| r.history.iter().map(|h| h.line_search.abandoned).sum::<usize>();
+    let scored = |r: &hilqr::SolveReport<StanceSet>| r.history.iter().map(|h| h.line_search.scored).sum::<usize>();
+    println!("abandoned {} of {} rollouts", abandoned(&early), scored(&early));
+    assert_eq!(abandoned(&full), 0);
+    assert!(abandoned(&early) > 0, "nothing was abandoned: the test cannot see a wrong bound");
+    // Candidate by candidate: an abandoned one (NaN) was rejected in the full search, every
+    // other one scored the same bits.
+    for (hf, he) in full.history.iter().zip(&early.history) {
+        assert_eq!(hf.line_search.scored, he.line_search.scored);
+        for (f, e) in hf.line_search.as_slice().iter().zip(he.line_search.as_slice()) {
+            assert_eq!(f.candidate, e.candidate);
+            if e.cost.is_nan() && !f.cost.is_nan() {
+                assert!(!f.accepted, "iteration {}: {:?} was abandoned but the full search accepts it at {}", hf.iteration, f.candidate, f.cost);
+            } else {
+                assert_eq!((f.cost.to_bits(), f.accepted), (e.cost.to_bits(), e.accepted), "iteration {}: {:?}", hf.iteration, f.candidate);
+            }
+        }
+    }
+    let trace =
+        |r: &hilqr::SolveReport<StanceSet>| r.history.iter().map(|h| (h.cost.to_bits(), h.alpha.to_bits(), h.candidate, h.mu.to_bits())).collect::<Vec<_>>();
+    assert_eq!(trace(&full), trace(&early));
+    assert_eq!((full.status, full.cost.to_bits()), (early.status, early.cost.to_bits()));
+    let (tf, te) = (pf.solver.trajectory(), pe.solver.trajectory());
+    assert_eq!((&tf.xs, &tf.us, &tf.modes), (&te.xs, &te.us, &te.modes));
+    assert_eq!(pf.solver.gains().K, pe.solver.gains().K);
+}

@@ -32,8 +32,15 @@ fn zero_step_misses(lateral_velocity: f64, motor_split: bool, tolerance: f64) ->
     let shape = RolloutShape { knots: n, substeps: st.substeps, max_events_per_step: 16, forces_per_knot: engine.forces_per_knot() };
     let mut slots = vec![RolloutSlot::new(&shape, PolicyScratch::new(a1.create_data(), 64, n), engine.create_workspace(&shape), StanceSet::ALL4)];
     let candidates = [Candidate::Step(0.0)];
-    let batch =
-        PolicyBatch { system: &a1, integrator: &st.integrator, rule: st.extension, iterate: (&traj, &gains, 7), reference: None, candidates: &candidates };
+    let batch = PolicyBatch {
+        system: &a1,
+        integrator: &st.integrator,
+        rule: st.extension,
+        iterate: (&traj, &gains, 7),
+        reference: None,
+        candidates: &candidates,
+        budget: None,
+    };
     let spec = RolloutSpec { t0: 0.0, dt: traj.dt, substeps: st.substeps, x0, mode0: StanceSet::ALL4 };
     engine.rollout_batch(Some(&pool), &spec, &batch, &mut slots);
     assert!(slots[0].status.is_ok());

@@ -204,6 +204,7 @@ fn reproduce(mpc: &mut Mpc, pool: &std::sync::Arc<rayon::ThreadPool>) {
             iterate: (&traj, gains, 999_999),
             reference: None,
             candidates: &candidates,
+            budget: None,
         };
         engine.rollout_batch(Some(pool), &spec, &batch, &mut slots);
         let cost = hilqr::solver::forward::rollout_cost(&solver.cost, &mut slots[0].buffer);

@@ -36,6 +36,9 @@ pub struct PlannerConfig {
     /// Step sizes in the line search's first batch (`planner::ProblemSettings::first_batch`;
     /// the rest only when none is accepted). Default 0: all at once (IV-B).
     pub first_batch: usize,
+    /// Abandon line-search rollouts that can no longer be accepted
+    /// (`planner::ProblemSettings::early_stop`; the plans are the same bits). Default true.
+    pub early_stop: bool,
     /// Iterations per solve in lock-step (where there is no budget). Default 4: about what
     /// the 0.25 s budget allows in real time on this machine (44-74 ms per iteration).
     pub lock_step_iterations: usize,
@@ -101,6 +104,7 @@ impl Default for PlannerConfig {
             substeps: p.substeps,
             step_sizes: p.step_sizes,
             first_batch: p.first_batch,
+            early_stop: p.early_stop,
             lock_step_iterations: 4,
             real_time_iterations: p.max_iterations,
             budget_ms: 250.0,
@@ -149,6 +153,7 @@ impl PlannerConfig {
             substeps: self.substeps,
             step_sizes: self.step_sizes,
             first_batch: self.first_batch,
+            early_stop: self.early_stop,
             weights: self.weights,
             foot_slip: self.foot_slip,
             ..planner::ProblemSettings::default()

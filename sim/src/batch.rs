@@ -22,6 +22,7 @@
 //! knots (mode = contact mask), the mean forces (12 per knot) and the events (merged per step by
 //! `mask_before → mask_after`, with `substep` and x⁻/x⁺) into the slot's buffer.
 
+use std::ops::ControlFlow;
 use std::sync::Arc;
 
 use dynamics::Model;
@@ -58,6 +59,9 @@ pub struct PolicyInput<'a> {
     pub state: &'a SimState,
     /// Feet in contact at this state (bit i = SDK leg i).
     pub contact_mask: u8,
+    /// At the first substep of knot k ≥ 1, the mean contact force of each foot over knot k − 1
+    /// (world, N): what a caller scoring the rollout knot by knot needs before it goes on.
+    pub previous_knot_force: Option<&'a [Vector3<f64>; NUM_LEGS]>,
 }
 
 /// A closed-loop policy. Implemented for every `Fn(&PolicyInput, &mut MotorCommand) + Sync`;
@@ -114,6 +118,11 @@ pub enum RolloutFault {
     /// A step was quarantined (non-finite or runaway state) at this substep.
     Quarantined {
         /// Substep of the fault.
+        substep: usize,
+    },
+    /// The policy asked to stop before this substep ([`RolloutWorkspace::run_until`]).
+    Stopped {
+        /// The first substep not simulated.
         substep: usize,
     },
 }
@@ -210,7 +219,10 @@ impl BatchRollout {
         let spec = self.spec;
         pool.install(|| {
             self.slots[..count].par_iter_mut().enumerate().for_each(|(b, slot)| {
-                slot.run_unchecked(&spec, b, start, &mut |i: &PolicyInput<'_>, c: &mut MotorCommand| policy.command(i, c));
+                slot.run_unchecked(&spec, b, start, &mut |i: &PolicyInput<'_>, c: &mut MotorCommand| {
+                    policy.command(i, c);
+                    ControlFlow::Continue(())
+                });
             });
         });
         Ok(())
@@ -221,7 +233,10 @@ impl BatchRollout {
         self.check(start, count)?;
         let spec = self.spec;
         for (b, slot) in self.slots[..count].iter_mut().enumerate() {
-            slot.run_unchecked(&spec, b, start, &mut |i: &PolicyInput<'_>, c: &mut MotorCommand| policy.command(i, c));
+            slot.run_unchecked(&spec, b, start, &mut |i: &PolicyInput<'_>, c: &mut MotorCommand| {
+                policy.command(i, c);
+                ControlFlow::Continue(())
+            });
         }
         Ok(())
     }
@@ -278,6 +293,22 @@ impl RolloutWorkspace {
     /// used as given: a state from a step or [`Simulator::stand_state`] has them; for a state
     /// from an estimator set the mask with [`Simulator::touching_mask`]. Allocates nothing.
     pub fn run<P: FnMut(&PolicyInput<'_>, &mut MotorCommand)>(&mut self, rollout: usize, start: &SimState, policy: &mut P) -> Result<&Rollout, SimError> {
+        self.run_until(rollout, start, &mut |i: &PolicyInput<'_>, c: &mut MotorCommand| {
+            policy(i, c);
+            ControlFlow::Continue(())
+        })
+    }
+
+    /// [`RolloutWorkspace::run`] with a policy that may end the rollout: when it returns
+    /// `Break` at a substep, that substep and the rest are not simulated, the output's `fault` is
+    /// [`RolloutFault::Stopped`] and the remaining knots repeat the last state. A line search
+    /// stops a candidate this way once its cost can no longer be accepted.
+    pub fn run_until<P: FnMut(&PolicyInput<'_>, &mut MotorCommand) -> ControlFlow<()>>(
+        &mut self,
+        rollout: usize,
+        start: &SimState,
+        policy: &mut P,
+    ) -> Result<&Rollout, SimError> {
         if !start.is_valid() {
             return Err(SimError::InvalidState("start state has wrong sizes or non-finite entries"));
         }
@@ -286,7 +317,13 @@ impl RolloutWorkspace {
         Ok(&self.out)
     }
 
-    fn run_unchecked<P: FnMut(&PolicyInput<'_>, &mut MotorCommand)>(&mut self, spec: &RolloutSpec, b: usize, start: &SimState, policy: &mut P) {
+    fn run_unchecked<P: FnMut(&PolicyInput<'_>, &mut MotorCommand) -> ControlFlow<()>>(
+        &mut self,
+        spec: &RolloutSpec,
+        b: usize,
+        start: &SimState,
+        policy: &mut P,
+    ) {
         let out = &mut self.out;
         out.events.clear();
         out.dropped_events = 0;
@@ -302,8 +339,12 @@ impl RolloutWorkspace {
                 let substep = knot * spec.substeps + sub;
                 if out.fault.is_none() {
                     command = MotorCommand::ZERO;
-                    let input = PolicyInput { rollout: b, knot, substep, state: &self.state, contact_mask: self.state.contact_mask };
-                    policy(&input, &mut command);
+                    let previous_knot_force = (sub == 0 && knot > 0).then(|| &out.mean_contact_force[knot - 1]);
+                    let input = PolicyInput { rollout: b, knot, substep, state: &self.state, contact_mask: self.state.contact_mask, previous_knot_force };
+                    if policy(&input, &mut command).is_break() {
+                        out.fault = Some(RolloutFault::Stopped { substep });
+                        continue;
+                    }
                     self.before.copy_from(&self.state);
                     // The state was checked at the start and the simulator never stores an
                     // invalid one, so the step cannot fail; treat a failure as a fault anyway.

@@ -62,7 +62,7 @@ fn a_rollout_equals_stepping_the_simulator_by_hand() {
         let mut mean = [nalgebra::Vector3::zeros(); 4];
         for sub in 0..10 {
             let mut cmd = MotorCommand::ZERO;
-            policy(&PolicyInput { rollout: 2, knot, substep: knot * 10 + sub, state: &s, contact_mask: s.contact_mask }, &mut cmd);
+            policy(&PolicyInput { rollout: 2, knot, substep: knot * 10 + sub, state: &s, contact_mask: s.contact_mask, previous_knot_force: None }, &mut cmd);
             let before = s.contact_mask;
             let rep = sim.step(&mut s, &cmd).unwrap();
             for (m, f) in mean.iter_mut().zip(rep.contact_force.iter()) {
@@ -109,4 +109,37 @@ fn a_single_workspace_with_a_stateful_policy_equals_the_batch() {
     let changed = ws.run(1, &start, &mut |i: &PolicyInput<'_>, c: &mut MotorCommand| policy(i, c)).unwrap().clone();
     assert_eq!(&changed, fresh.run(1, &start, &mut |i: &PolicyInput<'_>, c: &mut MotorCommand| policy(i, c)).unwrap());
     assert!(changed != *b.rollout(1));
+}
+
+#[test]
+fn run_until_stops_where_the_policy_asks_and_reports_the_previous_knots_force() {
+    let (mut b, start) = batch(15);
+    b.run_sequential(&start, 2, &policy).unwrap();
+    let full = b.rollout(1).clone();
+    let model = Arc::new(dynamics::Model::a1().unwrap());
+    let mut ws = sim::RolloutWorkspace::new(model, &SimParams::default(), *b.spec(), 32).unwrap();
+    let (mut calls, mut seen) = (0usize, 0usize);
+    let r = ws
+        .run_until(1, &start, &mut |i: &PolicyInput<'_>, c: &mut MotorCommand| {
+            match i.previous_knot_force {
+                Some(f) => {
+                    assert_eq!(i.substep % 10, 0);
+                    assert_eq!(f, &full.mean_contact_force[i.knot - 1], "knot {}", i.knot);
+                    seen += 1;
+                }
+                None => assert!(i.knot == 0 || i.substep % 10 != 0),
+            }
+            if i.knot == 6 {
+                return std::ops::ControlFlow::Break(());
+            }
+            calls += 1;
+            policy(i, c);
+            std::ops::ControlFlow::Continue(())
+        })
+        .unwrap();
+    assert_eq!(r.fault, Some(sim::RolloutFault::Stopped { substep: 60 }));
+    assert_eq!(calls, 60, "nothing is evaluated after the stop");
+    assert_eq!(seen, 6, "knots 1-6 (the stop call too) saw their predecessor's force");
+    assert_eq!(&r.q[..7], &full.q[..7], "the knots before the stop are the full rollout's");
+    assert_eq!(r.q[15], r.q[6], "the rest repeat the last state");
 }

@@ -59,6 +59,7 @@ pub fn line_search_timing(reps: usize) -> Result<serde_json::Value, Box<dyn std:
                 iterate: (solver.trajectory(), solver.gains(), 2 * rep as u64 + u64::from(p.is_some()) + 10),
                 reference: None,
                 candidates: &candidates,
+                budget: None,
             };
             let t = Instant::now();
             engine.rollout_batch(p, &spec, &batch, &mut slots);

@@ -11,7 +11,7 @@
 //! its derivatives alike.
 
 use super::reference::HybridReference;
-use crate::cost::{Cost, RunningExpansion, StateExpansion};
+use crate::cost::{nonnegative_diagonal, Cost, RunningExpansion, StateExpansion};
 use crate::system::{HybridSystem, Input, State, TangentMatrix};
 use nalgebra::SMatrix;
 use std::sync::Arc;
@@ -157,5 +157,11 @@ where
     }
     fn terminal_expansion_in_mode(&self, x: &State<NX>, mode: S::Mode, _transitions: usize, out: &mut StateExpansion<NDX>) {
         self.terminal_expansion_at(x, Some(mode), out)
+    }
+    /// True when every Q, R and Q_N is diagonal with non-negative entries (a general PSD
+    /// weight would also do, but is not checked: false is always safe).
+    fn terms_are_nonnegative(&self) -> bool {
+        let w = &self.weights;
+        w.q.iter().chain(&w.q_terminal).all(nonnegative_diagonal) && w.r.iter().chain(&self.input_weights).all(nonnegative_diagonal)
     }
 }

@@ -1,6 +1,7 @@
 //! The default rollout engine: the event-driven integrator ([`crate::integrator::step`]) on
 //! the solver's own model, one integrator step per substep with the policy's input held.
-//! With one substep per knot it reproduces the solver's classic forward pass bit for bit.
+//! With one substep per knot it reproduces the solver's classic forward pass bit for bit. A
+//! policy's cost budget is charged after every step.
 
 use super::{BatchRollout, LinearPolicy, PolicyQuery, PolicyScratch, RolloutBuffer, RolloutError, RolloutShape, RolloutSpec};
 use crate::integrator::step;
@@ -38,6 +39,7 @@ where
         let mut x = spec.x0;
         let mut mode = spec.mode0;
         let mut count = 0usize;
+        let mut spent = 0.0;
         for k in 0..n {
             out.begin_knot(k, &x, mode, count);
             let tk = out.traj.time(k);
@@ -67,6 +69,9 @@ where
                 count += after - before;
                 x = x1;
                 mode = m1;
+            }
+            if let Some(budget) = &policy.budget {
+                budget.charge(&mut spent, out, k, &[])?;
             }
         }
         out.finish(&x, mode, count);

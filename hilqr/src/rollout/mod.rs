@@ -47,7 +47,7 @@
 //! let integ = IntegratorSettings::default();
 //! let candidates = [Candidate::Step(1.0), Candidate::Step(0.0)];
 //! let batch = PolicyBatch { system: &ball, integrator: &integ, rule: ExtensionRule::BySegment,
-//!     iterate: (&reference, &gains, 1), reference: None, candidates: &candidates };
+//!     iterate: (&reference, &gains, 1), reference: None, candidates: &candidates, budget: None };
 //! let spec = RolloutSpec { t0: 0.0, dt, substeps: 1, x0: Vector2::new(1.0, 0.0), mode0: BallMode::Falling };
 //! engine.rollout_batch(None, &spec, &batch, &mut slots);
 //! // Dropped from 1 m, the ball hits the ground at √(2/9.8) ≈ 0.452 s.
@@ -56,9 +56,11 @@
 //! assert!((e.t - (2.0f64 / 9.8).sqrt()).abs() < 1e-9);
 //! ```
 
+pub mod budget;
 pub mod event_driven;
 pub mod policy;
 
+pub use budget::{BatchBudget, CostBudget, CostOf, StepCost};
 pub use event_driven::EventDrivenRollout;
 pub use policy::{Candidate, LinearPolicy, PolicyBatch, PolicyOutput, PolicyQuery, PolicyScratch};
 
@@ -184,6 +186,13 @@ pub enum RolloutError {
         /// The knot.
         knot: usize,
     },
+    /// The candidate's partial cost passed its budget after this step ([`budget`]): the line
+    /// search would have rejected it, so the engine stopped.
+    #[error("abandoned after step {knot}: over its cost budget")]
+    OverBudget {
+        /// The step.
+        knot: usize,
+    },
     /// An engine-specific failure (e.g. a simulator's contact solver).
     #[error("rollout failed at knot {knot}: {what}")]
     Engine {
@@ -242,7 +251,10 @@ where
     /// [`RolloutBuffer::finish`], the input of substep 0 in `out.traj.us[k]` and its gain knot
     /// in `out.gain_knots[k]`, every substep's state and input with
     /// [`RolloutBuffer::record_substep`], and events with [`RolloutBuffer::push_event`]. Must
-    /// not allocate (the buffers are sized) and must be deterministic.
+    /// not allocate (the buffers are sized) and must be deterministic. When the policy has a
+    /// [`LinearPolicy::budget`], an engine may charge each finished step to it
+    /// ([`CostBudget::charge`]) and stop with its error once it is spent; one that never charges
+    /// is still correct, only slower.
     fn rollout<S>(
         &self,
         spec: &RolloutSpec<M, NX>,

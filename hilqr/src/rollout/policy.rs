@@ -3,6 +3,7 @@
 //! from the hybrid extension the [`ExtensionRule`] picks when the rollout's mode or transition
 //! count differs from the base's. Rollout engines evaluate it at every substep.
 
+use super::budget::{BatchBudget, CostBudget};
 use crate::integrator::IntegratorSettings;
 use crate::solver::backward::Gains;
 use crate::solver::extension::{Extensions, ReferenceSource};
@@ -75,6 +76,8 @@ where
     pub alpha: f64,
     /// Identifies (base, version): scratch built for another tag is rebuilt by [`Self::begin`].
     pub tag: u64,
+    /// The most this candidate's rollout may cost before it is abandoned (`None`: no limit).
+    pub budget: Option<CostBudget<'a, S::Mode, NX, NU>>,
 }
 
 impl<S, const NX: usize, const NDX: usize, const NU: usize> LinearPolicy<'_, S, NX, NDX, NU>
@@ -172,6 +175,8 @@ where
     pub reference: Option<(&'a Trajectory<S::Mode, NX, NU>, &'a Gains<NDX, NU>, u64)>,
     /// The candidates, in order (the order is the tie-break).
     pub candidates: &'a [Candidate],
+    /// Per-candidate cost budgets (`None`: every candidate is rolled out to the end).
+    pub budget: Option<BatchBudget<'a, S::Mode, NX, NU>>,
 }
 
 impl<'a, S, const NX: usize, const NDX: usize, const NU: usize> PolicyBatch<'a, S, NX, NDX, NU>
@@ -194,6 +199,7 @@ where
             (Candidate::Reference, Some((t, g, tag))) => (t, g, tag, 0.0),
             (Candidate::Reference, None) => (self.iterate.0, self.iterate.1, self.iterate.2, 0.0),
         };
-        LinearPolicy { system: self.system, integrator: self.integrator, rule: self.rule, traj, gains, alpha, tag }
+        let budget = self.budget.and_then(|b| b.of(i));
+        LinearPolicy { system: self.system, integrator: self.integrator, rule: self.rule, traj, gains, alpha, tag, budget }
     }
 }

@@ -3,14 +3,16 @@
 
 use super::backward::{self, ExpectedReduction, Gains};
 use super::forward::{self, rollout_cost};
-use super::line_search::LineSearchOutcome;
+use super::line_search::{acceptance_limit, candidate_expected, LineSearchOutcome};
 use super::linearize::{linearize_step, PreEventMap};
 use super::realtime::{CancelToken, ImprovedIterate, IterateCallback};
 use super::settings::{LineSearchMode, SolverSettings};
 use super::{IterationRecord, LineSearchRecord, ModeSequence, SolveReport, SolveStatus, SolverError};
 use crate::cost::Cost;
 use crate::integrator::StepMethod;
-use crate::rollout::{BatchRollout, Candidate, EventDrivenRollout, PolicyBatch, PolicyScratch, RolloutBuffer, RolloutShape, RolloutSlot, RolloutSpec};
+use crate::rollout::{
+    BatchBudget, BatchRollout, Candidate, CostOf, EventDrivenRollout, PolicyBatch, PolicyScratch, RolloutBuffer, RolloutShape, RolloutSlot, RolloutSpec,
+};
 use crate::system::{HybridSystem, Input, InputMatrix, State, TangentMatrix};
 use crate::trajectory::Trajectory;
 use std::sync::Arc;
@@ -65,12 +67,14 @@ where
     gains_at_reference: bool,
     /// What the current iteration's line search has scored so far.
     pub(super) line_search_log: LineSearchRecord,
+    /// Per candidate of the batch being rolled out, the cost above which it is abandoned.
+    pub(super) budget_limits: Vec<f64>,
 }
 
 impl<S, C, const NX: usize, const NDX: usize, const NU: usize> Solver<S, C, NX, NDX, NU, EventDrivenRollout>
 where
     S: HybridSystem<NX, NDX, NU> + Sync,
-    C: Cost<S::Mode, NX, NDX, NU>,
+    C: Cost<S::Mode, NX, NDX, NU> + Sync,
 {
     /// Sizes every buffer for `n` steps of `dt` from `t0`. `mode` only initialises buffers.
     /// The line search rolls out through the event-driven integrator.
@@ -82,7 +86,7 @@ where
 impl<S, C, const NX: usize, const NDX: usize, const NU: usize, R> Solver<S, C, NX, NDX, NU, R>
 where
     S: HybridSystem<NX, NDX, NU> + Sync,
-    C: Cost<S::Mode, NX, NDX, NU>,
+    C: Cost<S::Mode, NX, NDX, NU> + Sync,
     R: BatchRollout<S::Mode, NX, NDX, NU>,
 {
     /// Like [`Solver::new`], with the line search's rollouts done by `rollout` (e.g. a
@@ -120,6 +124,7 @@ where
             slots: Vec::new(),
             candidates: Vec::with_capacity(settings.line_search.max_tries + 2),
             line_search_log: LineSearchRecord::EMPTY,
+            budget_limits: Vec::with_capacity(settings.line_search.max_tries + 2),
             reference_candidate: ReferenceCandidate { traj: Trajectory::new(n, t0, dt, mode, me), gains: Gains::new(n), enabled: false },
             generation: 0,
             pool: None,
@@ -359,15 +364,30 @@ where
 
     /// Rolls out `self.candidates` into the first slots through the engine's batch call.
     pub(super) fn rollout_candidates(&mut self) {
-        self.rollout_candidates_from(0);
+        self.rollout_candidates_from(0, None);
+    }
+
+    /// Whether this solve's line searches may abandon candidates ([`crate::rollout::budget`]).
+    pub(super) fn early_stop(&self) -> bool {
+        self.settings.line_search.early_stop && self.cost.terms_are_nonnegative()
     }
 
     /// Rolls out `self.candidates[from..]` into slots `from..` (the earlier slots keep theirs).
-    pub(super) fn rollout_candidates_from(&mut self, from: usize) {
+    /// With the backward pass's expected reduction `red` (a line search, not a warm start) and
+    /// [`Solver::early_stop`], each candidate is abandoned once it cannot be accepted.
+    pub(super) fn rollout_candidates_from(&mut self, from: usize, red: Option<&ExpectedReduction>) {
         self.generation += 1;
         let st = self.settings;
         let spec = RolloutSpec { t0: self.reference.traj.t0, dt: self.reference.traj.dt, substeps: st.substeps.max(1), x0: self.x0, mode0: self.mode0 };
         let with_reference = self.reference_candidate.enabled;
+        let budgeted = red.filter(|_| self.early_stop());
+        self.budget_limits.clear();
+        if let Some(red) = budgeted {
+            let j0 = self.reference.traj.cost;
+            let ratio = st.line_search.accept_ratio;
+            self.budget_limits.extend(self.candidates[from..].iter().map(|c| acceptance_limit(j0, candidate_expected(red, *c), ratio)));
+        }
+        let scorer = CostOf::<C, NDX>(&self.cost);
         let batch = PolicyBatch {
             system: &self.system,
             integrator: &st.integrator,
@@ -375,6 +395,7 @@ where
             iterate: (&self.reference.traj, &self.gains, 2 * self.generation),
             reference: with_reference.then_some((&self.reference_candidate.traj, &self.reference_candidate.gains, 2 * self.generation + 1)),
             candidates: &self.candidates[from..],
+            budget: budgeted.map(|_| BatchBudget { cost: &scorer, limits: &self.budget_limits }),
         };
         let end = self.candidates.len().min(self.slots.len());
         self.rollout.rollout_batch(self.pool.as_deref(), &spec, &batch, &mut self.slots[from..end]);

@@ -14,13 +14,18 @@
 //!   each rollout depends only on its own slot, the outcome is bit-identical for any number
 //!   of threads, and `FirstAccepted` over the same step sizes returns exactly what
 //!   backtracking returns.
+//!
+//! With [`super::settings::LineSearchSettings::early_stop`] and a cost of non-negative terms,
+//! each candidate carries the most it may cost and still pass the test ([`acceptance_limit`]);
+//! its engine may abandon it there ([`crate::rollout::budget`]). Only rejected candidates are
+//! abandoned, so the outcome is the same.
 
 use super::backward::ExpectedReduction;
 use super::forward::rollout_cost;
 use super::settings::LineSearchSelection;
 use super::{CandidateOutcome, SolveStatus, Solver};
 use crate::cost::Cost;
-use crate::rollout::{BatchRollout, Candidate, LinearPolicy, RolloutSpec};
+use crate::rollout::{BatchRollout, Candidate, CostBudget, CostOf, LinearPolicy, RolloutError, RolloutSpec};
 use crate::system::HybridSystem;
 use std::time::Instant;
 
@@ -46,10 +51,27 @@ pub fn accepts(reference_cost: f64, cost: f64, expected: f64, accept_ratio: f64)
     cost.is_finite() && if expected > 0.0 { actual / expected >= accept_ratio } else { actual > 0.0 }
 }
 
+/// A cost above which [`accepts`] rejects: J₀ − ratio·expected (J₀ when nothing is expected),
+/// raised by a relative 1e-9 so that rounding can never abandon a candidate the test would
+/// accept. Not finite (never abandon) when J₀ or the expectation is not.
+pub fn acceptance_limit(reference_cost: f64, expected: f64, accept_ratio: f64) -> f64 {
+    let drop = if expected > 0.0 { accept_ratio * expected } else { 0.0 };
+    let limit = reference_cost - drop;
+    limit + 1e-9 * (reference_cost.abs() + drop.abs()) + f64::MIN_POSITIVE
+}
+
+/// The reduction the backward pass expects of a candidate, −δJ(α) (0 for the reference).
+pub fn candidate_expected(red: &ExpectedReduction, candidate: Candidate) -> f64 {
+    match candidate {
+        Candidate::Step(a) => -red.at(a),
+        Candidate::Reference => 0.0,
+    }
+}
+
 impl<S, C, const NX: usize, const NDX: usize, const NU: usize, R> Solver<S, C, NX, NDX, NU, R>
 where
     S: HybridSystem<NX, NDX, NU> + Sync,
-    C: Cost<S::Mode, NX, NDX, NU>,
+    C: Cost<S::Mode, NX, NDX, NU> + Sync,
     R: BatchRollout<S::Mode, NX, NDX, NU>,
 {
     /// Serial backtracking on α through [`BatchRollout::rollout`], into slot 0.
@@ -64,6 +86,10 @@ where
             if let Some(status) = self.interruption(start) {
                 return LineSearchOutcome::Interrupted(status);
             }
+            let expected = -red.at(alpha);
+            let scorer = CostOf::<C, NDX>(&self.cost);
+            let limit = acceptance_limit(self.reference.traj.cost, expected, ls.accept_ratio);
+            let budget = (self.early_stop() && limit.is_finite()).then_some(CostBudget { cost: &scorer, limit });
             let policy = LinearPolicy {
                 system: &self.system,
                 integrator: &st.integrator,
@@ -72,12 +98,14 @@ where
                 gains: &self.gains,
                 alpha,
                 tag,
+                budget,
             };
             let slot = &mut self.slots[0];
             slot.status = self.rollout.rollout(&spec, &policy, &mut slot.policy_scratch, &mut slot.workspace, &mut slot.buffer);
-            let (cost, expected) = if slot.status.is_ok() { (rollout_cost(&self.cost, &mut slot.buffer), -red.at(alpha)) } else { (f64::NAN, -red.at(alpha)) };
+            let cost = if slot.status.is_ok() { rollout_cost(&self.cost, &mut slot.buffer) } else { f64::NAN };
             let accepted = slot.status.is_ok() && accepts(self.reference.traj.cost, cost, expected, ls.accept_ratio);
             self.line_search_log.push(CandidateOutcome { candidate: Candidate::Step(alpha), cost, expected, accepted });
+            self.line_search_log.abandoned += usize::from(matches!(slot.status, Err(RolloutError::OverBudget { .. })));
             if accepted {
                 return LineSearchOutcome::Accepted { slot: 0, candidate: Candidate::Step(alpha) };
             }
@@ -144,16 +172,14 @@ where
         let ls = self.settings.line_search;
         let mut stepped = false;
         self.ensure_slots(self.candidates.len());
-        self.rollout_candidates_from(from);
+        self.rollout_candidates_from(from, Some(red));
         for i in from..self.candidates.len() {
             let candidate = self.candidates[i];
-            let expected = match candidate {
-                Candidate::Step(a) => -red.at(a),
-                Candidate::Reference => 0.0,
-            };
+            let expected = candidate_expected(red, candidate);
             let slot = &mut self.slots[i];
             if slot.status.is_err() {
                 self.line_search_log.push(CandidateOutcome { candidate, cost: f64::NAN, expected, accepted: false });
+                self.line_search_log.abandoned += usize::from(matches!(slot.status, Err(RolloutError::OverBudget { .. })));
                 continue;
             }
             let c = rollout_cost(&self.cost, &mut slot.buffer);

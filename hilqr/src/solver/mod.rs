@@ -86,7 +86,7 @@ impl<M: Copy> ModeSequence<M> {
 pub struct CandidateOutcome {
     /// The candidate.
     pub candidate: Candidate,
-    /// Its cost J; NaN when its rollout failed.
+    /// Its cost J; NaN when its rollout failed or was abandoned over its cost budget.
     pub cost: f64,
     /// The reduction the backward pass expected of it, −δJ(α) (0 for α = 0 and the reference).
     pub expected: f64,
@@ -103,12 +103,18 @@ pub struct LineSearchRecord {
     len: usize,
     /// Candidates scored (may exceed the 16 stored).
     pub scored: usize,
+    /// Of those, rollouts abandoned over their cost budget (rejected, cost NaN).
+    pub abandoned: usize,
 }
 
 impl LineSearchRecord {
     /// No candidate (the seed, a converged iteration).
-    pub const EMPTY: Self =
-        Self { entries: [CandidateOutcome { candidate: Candidate::Reference, cost: f64::NAN, expected: 0.0, accepted: false }; 16], len: 0, scored: 0 };
+    pub const EMPTY: Self = Self {
+        entries: [CandidateOutcome { candidate: Candidate::Reference, cost: f64::NAN, expected: 0.0, accepted: false }; 16],
+        len: 0,
+        scored: 0,
+        abandoned: 0,
+    };
 
     pub(crate) fn push(&mut self, outcome: CandidateOutcome) {
         self.scored += 1;

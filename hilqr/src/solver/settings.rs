@@ -92,6 +92,17 @@ pub struct LineSearchSettings {
     /// from the one-batch search (a smaller α that would have scored better is not tried when a
     /// larger one is accepted); the result still does not depend on the thread count.
     pub first_batch: usize,
+    /// Stop a candidate's rollout once its partial cost shows it cannot be accepted, when the
+    /// cost says its terms are non-negative ([`crate::Cost::terms_are_nonnegative`],
+    /// [`crate::rollout::budget`]). The accepted candidate and the iterates are the same bits
+    /// either way; only the costs recorded for rejected candidates are lost (NaN). Default true;
+    /// off to plot every candidate's cost (the paper's Fig. 2).
+    #[serde(default = "early_stop_default")]
+    pub early_stop: bool,
+}
+
+fn early_stop_default() -> bool {
+    true
 }
 
 impl Default for LineSearchSettings {
@@ -106,6 +117,7 @@ impl Default for LineSearchSettings {
             include_zero_step: true,
             include_reference: true,
             first_batch: 0,
+            early_stop: true,
         }
     }
 }

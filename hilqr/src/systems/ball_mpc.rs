@@ -151,6 +151,8 @@ pub struct BallMpcStep {
     pub cost: f64,
     /// Wall time of the solve (ms).
     pub solve_ms: f64,
+    /// Line-search rollouts abandoned over their cost budget (`LineSearchSettings::early_stop`).
+    pub abandoned: usize,
 }
 
 /// The closed-loop result of one VI-A run.
@@ -247,7 +249,8 @@ pub fn run_ball_mpc(
         let solve_ms = start.elapsed().as_secs_f64() * 1e3;
         let u = mpc.first_input();
         run.us.push(u[0]);
-        run.solves.push(BallMpcStep { status: report.status, iterations: report.iterations, dj: report.dj, cost: report.cost, solve_ms });
+        let abandoned = report.history.iter().map(|h| h.line_search.abandoned).sum();
+        run.solves.push(BallMpcStep { status: report.status, iterations: report.iterations, dj: report.dj, cost: report.cost, solve_ms, abandoned });
         events.clear();
         let (x1, m1) = step(&ball, &mut (), &integ, mode, t, &x, &u, dt, &mut events).map_err(|_| MpcError::Horizon { horizon: cfg.horizon, steps: i })?;
         x = x1;
