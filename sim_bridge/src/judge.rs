@@ -30,6 +30,7 @@
 use std::time::Instant;
 
 use nalgebra::{UnitQuaternion, Vector3};
+use msgs::process::resident_with_capacity;
 use robot::NUM_LEGS;
 use serde::Serialize;
 use sim::scenario::FiredEvent;
@@ -111,7 +112,7 @@ impl Judge {
             verdict: Verdict { min_trunk_height_m: f64::INFINITY, ..Default::default() },
             steady_from_ns: None,
             steady_start: None,
-            track: Vec::with_capacity(TRACK_SAMPLES),
+            track: resident_with_capacity(TRACK_SAMPLES),
             stride: 1,
             observed: 0,
             last: None,
@@ -121,7 +122,7 @@ impl Judge {
             last_feet: [None; NUM_LEGS],
             slip: [0.0; NUM_LEGS],
             published: [(0, None); LATENCY_SLOTS],
-            latencies_us: Vec::with_capacity(1 << 16),
+            latencies_us: resident_with_capacity(1 << 16),
         }
     }
 

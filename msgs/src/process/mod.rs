@@ -22,7 +22,7 @@ pub use logging::{init_logging, LogGuard, RateLimiter};
 pub use realtime::{apply_realtime, RealtimeSettings};
 pub use sdnotify::{keep_alive_period, Heartbeat, SystemdNotify};
 pub use shutdown::{install_shutdown_handler, request_shutdown, shutdown_requested};
-pub use timing::{sleep_until_ns, JitterWindow, PeriodicTimer};
+pub use timing::{resident_with_capacity, sleep_until_ns, JitterWindow, PeriodicTimer};
 pub use watchdog::Watchdog;
 
 /// What [`init`] set up; keep it alive for the life of the process (it flushes the log on drop).

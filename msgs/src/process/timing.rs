@@ -63,6 +63,17 @@ pub struct JitterWindow {
     iterations: u64,
 }
 
+/// An empty Vec with room for `capacity` values whose memory has been written once, so that
+/// its pages are resident: pushing into it later neither page-faults nor grows the RSS. For
+/// buffers a realtime loop fills (a fresh allocation is only mapped until written).
+pub fn resident_with_capacity<T: Copy + Default>(capacity: usize) -> Vec<T> {
+    let mut v = Vec::with_capacity(capacity);
+    v.resize(capacity, T::default());
+    std::hint::black_box(v.as_mut_slice());
+    v.clear();
+    v
+}
+
 impl JitterWindow {
     /// A window of up to `capacity` samples; a sample above `deadline_us` counts as a miss.
     ///
@@ -71,14 +82,7 @@ impl JitterWindow {
     /// the loop and grow the process's RSS until the window is full (1 << 17 samples fill in
     /// 131 s at 1 kHz, which a soak reads as a leak).
     pub fn new(capacity: usize, deadline_us: f64) -> Self {
-        let mut samples_us = Vec::with_capacity(capacity);
-        let mut scratch = Vec::with_capacity(capacity);
-        for v in [&mut samples_us, &mut scratch] {
-            v.resize(capacity, f64::NAN);
-            std::hint::black_box(v.as_mut_slice());
-            v.clear();
-        }
-        Self { samples_us, scratch, capacity, deadline_us, misses: 0, iterations: 0 }
+        Self { samples_us: resident_with_capacity(capacity), scratch: resident_with_capacity(capacity), capacity, deadline_us, misses: 0, iterations: 0 }
     }
 
     /// Record one iteration's jitter (or wake-to-done time), µs.
