@@ -194,7 +194,7 @@ fn soak_main(argv: Vec<String>) {
     let paths: Vec<PathBuf> = stack.processes.iter().map(|p| binaries::locate(&p.bin).unwrap_or_else(|e| fail(&e))).collect();
     install_shutdown_handler();
     let shm = std::path::Path::new("/dev/shm");
-    let mut series: BTreeMap<String, (Vec<f64>, Vec<f64>, Vec<f64>)> = BTreeMap::new();
+    let mut series: BTreeMap<String, launch::soak::Series> = BTreeMap::new();
     let (mut seg_t, mut seg_n) = (Vec::new(), Vec::new());
     let mut lost: BTreeMap<String, u64> = BTreeMap::new();
     let mut outcome = "completed";
@@ -227,10 +227,7 @@ fn soak_main(argv: Vec<String>) {
                 let t = start.elapsed().as_secs_f64();
                 for (name, pid) in sup.pids() {
                     if let Some(ps) = launch::soak::sample_pid(pid) {
-                        let e = series.entry(name).or_default();
-                        e.0.push(t);
-                        e.1.push(ps.rss_kb as f64);
-                        e.2.push(ps.fds as f64);
+                        series.entry(name).or_default().push(t, &ps);
                     }
                 }
                 seg_t.push(t);
@@ -253,14 +250,8 @@ fn soak_main(argv: Vec<String>) {
     let _ = std::fs::remove_file(&scenario);
     const WARMUP: f64 = 0.2;
     let mut procs = serde_json::Map::new();
-    for (name, (t, rss, fds)) in &series {
-        let (rss_growth, rss_slope) = launch::soak::growth(t, rss, WARMUP);
-        let (fd_growth, fd_slope) = launch::soak::growth(t, fds, WARMUP);
-        procs.insert(
-            name.clone(),
-            serde_json::json!({"samples": t.len(), "rss_kb_first": rss.first(), "rss_kb_last": rss.last(), "rss_growth_kb": rss_growth, "rss_slope_kb_per_h": rss_slope,
-                "fds_first": fds.first(), "fds_last": fds.last(), "fds_growth": fd_growth, "fds_slope_per_h": fd_slope, "lost_samples": lost.get(name).copied().unwrap_or(0)}),
-        );
+    for (name, s) in &series {
+        procs.insert(name.clone(), s.summary(WARMUP, lost.get(name).copied().unwrap_or(0)));
     }
     let (seg_growth, seg_slope) = launch::soak::growth(&seg_t, &seg_n, WARMUP);
     let restarts: u32 = sup.reports().iter().map(|r| r.restarts).sum();
@@ -271,7 +262,10 @@ fn soak_main(argv: Vec<String>) {
     });
     println!("soak `{}`: {outcome} after {:.1} min, {} shm segments left after stop", stack.name, start.elapsed().as_secs_f64() / 60.0, left.len());
     for (name, v) in &procs {
-        println!("  {name:<12} rss {} -> {} kB  fds {} -> {}  lost {}", v["rss_kb_first"], v["rss_kb_last"], v["fds_first"], v["fds_last"], v["lost_samples"]);
+        println!(
+            "  {name:<12} rss {} -> {} kB (after warm-up: anonymous {}, shared memory {} kB)  fds {} -> {}  lost {}",
+            v["rss_kb_first"], v["rss_kb_last"], v["rss_anon_growth_kb"], v["rss_shmem_growth_kb"], v["fds_first"], v["fds_last"], v["lost_samples"]
+        );
     }
     if a.json {
         println!("{summary}");

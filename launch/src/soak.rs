@@ -10,16 +10,63 @@ use std::path::Path;
 pub struct ProcSample {
     /// Resident set, kB (`VmRSS`).
     pub rss_kb: u64,
+    /// Its anonymous part, kB (`RssAnon`: heap and stacks, where a leak shows).
+    pub rss_anon_kb: u64,
+    /// Its shared-memory part, kB (`RssShmem`: iceoryx2's segments, which grow as a process
+    /// touches more of their chunks, up to the segments' size).
+    pub rss_shmem_kb: u64,
     /// Open file descriptors.
     pub fds: u64,
 }
 
-/// `VmRSS` and the fd count of `pid` (None once it is gone).
+/// `VmRSS` (with its anonymous and shared-memory parts) and the fd count of `pid` (None once it
+/// is gone).
 pub fn sample_pid(pid: u32) -> Option<ProcSample> {
     let status = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
-    let rss_kb = status.lines().find_map(|l| l.strip_prefix("VmRSS:")).and_then(|v| v.split_whitespace().next()).and_then(|v| v.parse().ok())?;
+    let field = |name: &str| status.lines().find_map(|l| l.strip_prefix(name)).and_then(|v| v.split_whitespace().next()).and_then(|v| v.parse().ok());
+    let rss_kb = field("VmRSS:")?;
     let fds = std::fs::read_dir(format!("/proc/{pid}/fd")).ok()?.count() as u64;
-    Some(ProcSample { rss_kb, fds })
+    Some(ProcSample { rss_kb, rss_anon_kb: field("RssAnon:").unwrap_or(0), rss_shmem_kb: field("RssShmem:").unwrap_or(0), fds })
+}
+
+/// The samples of one process over a soak.
+#[derive(Debug, Clone, Default)]
+pub struct Series {
+    /// Sample times, s.
+    pub t: Vec<f64>,
+    /// `VmRSS`, kB.
+    pub rss: Vec<f64>,
+    /// `RssAnon`, kB.
+    pub anon: Vec<f64>,
+    /// `RssShmem`, kB.
+    pub shmem: Vec<f64>,
+    /// Open file descriptors.
+    pub fds: Vec<f64>,
+}
+
+impl Series {
+    /// Adds the sample taken at `t` s.
+    pub fn push(&mut self, t: f64, s: &ProcSample) {
+        self.t.push(t);
+        self.rss.push(s.rss_kb as f64);
+        self.anon.push(s.rss_anon_kb as f64);
+        self.shmem.push(s.rss_shmem_kb as f64);
+        self.fds.push(s.fds as f64);
+    }
+
+    /// The JSON summary: first and last values, growth after the warm-up and slope per hour of
+    /// each series, and `lost` samples.
+    pub fn summary(&self, warmup_fraction: f64, lost: u64) -> serde_json::Value {
+        let g = |y: &[f64]| growth(&self.t, y, warmup_fraction);
+        let ((rss, rss_h), (anon, anon_h), (shmem, shmem_h), (fds, fds_h)) = (g(&self.rss), g(&self.anon), g(&self.shmem), g(&self.fds));
+        serde_json::json!({
+            "samples": self.t.len(),
+            "rss_kb_first": self.rss.first(), "rss_kb_last": self.rss.last(), "rss_growth_kb": rss, "rss_slope_kb_per_h": rss_h,
+            "rss_anon_growth_kb": anon, "rss_anon_slope_kb_per_h": anon_h, "rss_shmem_growth_kb": shmem, "rss_shmem_slope_kb_per_h": shmem_h,
+            "fds_first": self.fds.first(), "fds_last": self.fds.last(), "fds_growth": fds, "fds_slope_per_h": fds_h,
+            "lost_samples": lost,
+        })
+    }
 }
 
 /// iceoryx2 files of `prefix` in `/dev/shm` (its file prefix is `<prefix>_`); with
@@ -79,6 +126,7 @@ mod tests {
     fn own_process_is_sampled_and_segments_are_filtered_by_prefix() {
         let s = sample_pid(std::process::id()).unwrap();
         assert!(s.rss_kb > 0 && s.fds >= 3);
+        assert!(s.rss_anon_kb > 0 && s.rss_anon_kb + s.rss_shmem_kb <= s.rss_kb, "{s:?}");
         let dir = std::env::temp_dir().join(format!("hqt_shm_{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         for n in ["hqt_a_x.data", "hqt_a_node.0_10_0.global_mgmt", "hqt_ab_y.data", "other"] {
