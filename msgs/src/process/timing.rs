@@ -66,11 +66,20 @@ pub struct JitterWindow {
 /// An empty Vec with room for `capacity` values whose memory has been written once, so that
 /// its pages are resident: pushing into it later neither page-faults nor grows the RSS. For
 /// buffers a realtime loop fills (a fresh allocation is only mapped until written).
+///
+/// Each page gets one volatile write: a plain `resize` with zeros may be turned into a zeroing
+/// allocation (calloc), which leaves fresh pages untouched (seen in a release build of the
+/// bridge: its 512 kB latency buffer still faulted in from the loop).
 pub fn resident_with_capacity<T: Copy + Default>(capacity: usize) -> Vec<T> {
-    let mut v = Vec::with_capacity(capacity);
-    v.resize(capacity, T::default());
-    std::hint::black_box(v.as_mut_slice());
-    v.clear();
+    let mut v: Vec<T> = Vec::with_capacity(capacity);
+    let per_page = (4096 / std::mem::size_of::<T>().max(1)).max(1);
+    let spare = v.spare_capacity_mut();
+    let last = spare.len().checked_sub(1);
+    for i in (0..spare.len()).step_by(per_page).chain(last) {
+        // SAFETY: `i` indexes the allocation's spare capacity, so the pointer is valid and aligned
+        // for a `T`; the element stays outside the Vec's length (uninitialised to it).
+        unsafe { std::ptr::write_volatile(spare[i].as_mut_ptr(), T::default()) };
+    }
     v
 }
 
