@@ -141,7 +141,19 @@ pub fn impact_map_derivatives<'d, T: Scalar>(
 ) -> Result<ImpactDerivatives<'d, T>, DynamicsError> {
     check_v(model, "v_minus", v_minus)?;
     impact_map(model, data, q, v_minus, stance)?;
-    impulse_partials(model, data, q, v_minus, stance)?;
+    plastic_impact_derivatives(model, data, q, v_minus, stance)
+}
+
+/// [`impact_map_derivatives`] at the solution [`impact_map`] has just left in `data` (for a
+/// caller that solved the map already: the Coulomb map where no foot slides).
+pub(crate) fn plastic_impact_derivatives<'d, T: Scalar>(
+    model: &Model<T>,
+    data: &'d mut Data<T>,
+    q: &DVector<T>,
+    v_minus: &DVector<T>,
+    stance: StanceSet,
+) -> Result<ImpactDerivatives<'d, T>, DynamicsError> {
+    impulse_partials(model, data, q, v_minus, stance, false)?;
     let k = 3 * stance.len();
     let nv = model.nv;
     let (jac, chol, minv) = (&data.contact.jacobian, &data.contact.delassus, &data.derivatives.minv);
@@ -161,13 +173,15 @@ pub fn impact_map_derivatives<'d, T: Scalar>(
 
 /// What the derivatives of an impact map share, at the solution in `data` (v⁺ and the
 /// impulses Λ of `stance`, held): `C_q = ∂_q(J v⁺)` (packed rows of `c_q`),
-/// `ID_q = ∂_q(M Δv) − ∂_q(JᵀΛ)` (`id_q`), M⁻¹ (`data.derivatives.minv`) and `W = M⁻¹Jᵀ` (`w`).
+/// `ID_q = ∂_q(M Δv) − ∂_q(JᵀΛ)` (`id_q`), M⁻¹ (`data.derivatives.minv`) and `W = M⁻¹Jᵀ` (`w`);
+/// with `w_filled` the caller has filled M⁻¹ and W for this (q, stance) already.
 pub(crate) fn impulse_partials<T: Scalar>(
     model: &Model<T>,
     data: &mut Data<T>,
     q: &DVector<T>,
     v_minus: &DVector<T>,
     stance: StanceSet,
+    w_filled: bool,
 ) -> Result<(), DynamicsError> {
     let k = 3 * stance.len();
     let ws = &mut data.derivatives;
@@ -183,8 +197,10 @@ pub(crate) fn impulse_partials<T: Scalar>(
     pack(model, stance, &data.contact.impulse, &mut cd.lambda);
     cd.id_q.copy_from(&ws.dtau_dq);
     subtract_force_partial(model, ws, &data.feet.jacobian, stance, &cd.lambda, &mut cd.id_q);
-    fill_minv(model, &data.crba.ltdl, &mut ws.minv);
-    fill_w(&ws.minv, &data.contact.jacobian, k, &mut cd.dl_tau, &mut cd.w);
+    if !w_filled {
+        fill_minv(model, &data.crba.ltdl, &mut ws.minv);
+        fill_w(&ws.minv, &data.contact.jacobian, k, &mut cd.dl_tau, &mut cd.w);
+    }
     Ok(())
 }
 

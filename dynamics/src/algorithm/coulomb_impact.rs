@@ -153,8 +153,10 @@ pub fn coulomb_impact_map_derivatives<'d, T: Scalar>(
 ) -> Result<CoulombImpactDerivatives<'d, T>, DynamicsError> {
     let (slip, p) = solve(model, data, q, v_minus, stance, friction, rows, None)?;
     let Some(p) = p else {
-        let impact =
-            super::contact_derivatives::impact_map_derivatives(model, data, q, v_minus, stance)?;
+        // `solve` left the plastic map's solution in `data`.
+        let impact = super::contact_derivatives::plastic_impact_derivatives(
+            model, data, q, v_minus, stance,
+        )?;
         return Ok(CoulombImpactDerivatives { impact, slip });
     };
     let k = 3 * stance.len();
@@ -174,7 +176,8 @@ pub fn coulomb_impact_map_derivatives<'d, T: Scalar>(
         }
         _ => p,
     };
-    impulse_partials(model, data, q, v_minus, stance)?;
+    // `solve` filled M⁻¹ and W for the sliding case; the partials below leave them.
+    impulse_partials(model, data, q, v_minus, stance, true)?;
     let (jac, minv) = (&data.contact.jacobian, &data.derivatives.minv);
     let cd = &mut data.contact_derivatives;
     // ∂Λ/∂q = P (J y − C_q), y = M⁻¹ ID_q; ∂v⁺/∂q = W ∂Λ/∂q − y.
