@@ -91,20 +91,22 @@ start_delay_s = 1.5
     )
 }
 
-/// Run the stack, make the three changes, return one JSON per change, the launcher's summary and
-/// its stderr (every child's log).
+/// Run the stack, make the four changes (planner A → B, estimator → ground-truth relay, tracker
+/// restarted, relay → estimator), return one JSON per change, the launcher's summary and its
+/// stderr (every child's log).
 fn run_swaps(tag: &str, overlap: f64, tracker_overlap: f64) -> (Vec<serde_json::Value>, serde_json::Value, String) {
     run_changes(
         tag,
         &|scenario| stack_text(scenario, overlap, tracker_overlap),
-        &["swap planner planner_b", "swap estimator gt_relay", "restart tracker"],
+        &["swap planner planner_b", "swap estimator gt_relay", "restart tracker", "swap gt_relay estimator"],
         overlap,
         tracker_overlap,
     )
 }
 
-/// Run the stack `stack(scenario)` (real time, 6 s stand), send `changes` one by one, return one
-/// JSON per change, the launcher's summary and its stderr.
+/// Run the stack `stack(scenario)` (real time, 8 s stand: four changes of up to 1.7 s each fit
+/// after the first second), send `changes` one by one, return one JSON per change, the
+/// launcher's summary and its stderr.
 fn run_changes(
     tag: &str,
     stack: &dyn Fn(&str) -> String,
@@ -113,7 +115,7 @@ fn run_changes(
     tracker_overlap: f64,
 ) -> (Vec<serde_json::Value>, serde_json::Value, String) {
     let stand = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../sim_bridge/scenarios/stand.toml")).unwrap();
-    let stand = stand.replace("duration-s = 10.0", "duration-s = 6.0");
+    let stand = stand.replace("duration-s = 10.0", "duration-s = 8.0");
     let timed: Vec<(f64, &str)> = changes.iter().map(|&c| (0.0, c)).collect();
     let (results, summary, log, _) = run_timed(tag, stack, &stand, &timed, overlap, tracker_overlap);
     (results, summary, log)
@@ -271,8 +273,10 @@ fn make_before_break_swaps_the_planner_and_estimator_and_restarts_the_tracker_wi
     // the test planner's own re-planning period (50 ms of robot time, the gap measured before).
     let natural = results[0]["gaps_in_the_600_ms_before"]["trajectory_gap_ms"].as_f64().unwrap();
     assert!(gap(0, "trajectory_gap_ms") <= natural + 20.0, "{}", results[0]);
-    // Estimator swap: estimates never pause for the tracker's estimator timeout (50 ms): no damping.
+    // Estimator swaps, to the relay and back: estimates never pause for the tracker's estimator
+    // timeout (50 ms): no damping.
     assert!(gap(1, "estimated_state_gap_ms") < 50.0, "{}", results[1]);
+    assert!(gap(3, "estimated_state_gap_ms") < 50.0, "{}", results[3]);
     // Tracker restart: commands never pause for the bridge's command timeout (50 ms): no damping.
     assert!(gap(2, "low_cmd_gap_ms") < 50.0, "{}", results[2]);
     let after_start = log.split("scenario event event=Start").nth(1).unwrap_or("");
@@ -294,12 +298,15 @@ fn stop_before_start_bridges_the_gap_with_damping_and_says_so() {
     // at most and may fall outside a short episode).
     let gap = |i: usize, k: &str| results[i]["gaps_around_change"][k].as_f64().unwrap();
     let after_start = log.split("scenario event event=Start").nth(1).unwrap_or("");
-    if gap(1, "estimated_state_gap_ms") > 50.0 {
-        assert!(
-            after_start.contains("estimator silent: damping"),
-            "a {} ms estimate gap without the tracker saying it damps",
-            gap(1, "estimated_state_gap_ms")
-        );
+    for i in [1, 3] {
+        if gap(i, "estimated_state_gap_ms") > 50.0 {
+            assert!(
+                after_start.contains("estimator silent: damping"),
+                "a {} ms estimate gap without the tracker saying it damps ({})",
+                gap(i, "estimated_state_gap_ms"),
+                results[i]["command"]
+            );
+        }
     }
     if gap(2, "low_cmd_gap_ms") > 60.0 {
         assert!(
