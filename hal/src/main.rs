@@ -118,8 +118,21 @@ fn encode(a: EncodeArgs) -> Result<(), String> {
     }
 }
 
-fn run(a: RunArgs) -> Result<(), String> {
-    let mut cfg: HalConfig = load_config(a.common.config.as_deref(), false).map_err(|e| e.to_string())?;
+/// Why `run` stopped: a configuration error (exit [`msgs::process::EXIT_CONFIG`], not restarted
+/// by its unit) or anything else (exit 1).
+enum Failure {
+    Config(String),
+    Other(String),
+}
+
+impl From<String> for Failure {
+    fn from(e: String) -> Self {
+        Failure::Other(e)
+    }
+}
+
+fn run(a: RunArgs) -> Result<(), Failure> {
+    let mut cfg: HalConfig = load_config(a.common.config.as_deref(), false).map_err(|e| Failure::Config(e.to_string()))?;
     if let Some(v) = a.robot_addr {
         cfg.robot_addr = v;
     }
@@ -131,10 +144,10 @@ fn run(a: RunArgs) -> Result<(), String> {
     }
     cfg.dry_run |= a.dry_run;
     if a.common.print_config {
-        print!("{}", toml::to_string_pretty(&cfg).map_err(|e| e.to_string())?);
+        print!("{}", toml::to_string_pretty(&cfg).map_err(|e| Failure::Other(e.to_string()))?);
         return Ok(());
     }
-    cfg.check().map_err(|e| e.to_string())?;
+    cfg.check().map_err(|e| Failure::Config(e.to_string()))?;
     let ctx = init("hal", &a.common);
     let print_addr = a.print_local_addr;
     let report = hal::runtime::run(&cfg, &ctx.prefix, |addr| {
@@ -143,7 +156,7 @@ fn run(a: RunArgs) -> Result<(), String> {
             let _ = std::io::stdout().flush();
         }
     })
-    .map_err(|e| e.to_string())?;
+    .map_err(|e| Failure::Other(e.to_string()))?;
     let summary = serde_json::json!({ "event": "hal_exit", "counters": report.counters, "lateness": report.lateness });
     println!("{summary}");
     drop(ctx);
@@ -154,13 +167,17 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Some(Command::Run(a)) => run(a),
-        Some(Command::Decode(a)) => decode(a),
-        Some(Command::Encode(a)) => encode(a),
+        Some(Command::Decode(a)) => decode(a).map_err(Failure::Other),
+        Some(Command::Encode(a)) => encode(a).map_err(Failure::Other),
         None => run(cli.run),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
+        Err(Failure::Config(e)) => {
+            eprintln!("hal: configuration error: {e}");
+            ExitCode::from(msgs::process::EXIT_CONFIG)
+        }
+        Err(Failure::Other(e)) => {
             eprintln!("hal: {e}");
             ExitCode::FAILURE
         }

@@ -100,3 +100,25 @@ fn print_config_shows_the_defaults() {
     assert_eq!(cfg, hal::HalConfig::default());
     assert!(text.contains("robot-addr = \"192.168.123.10:8007\""), "{text}");
 }
+
+/// A configuration error ends the hal with EX_CONFIG (78), which its systemd unit does not retry
+/// (`RestartPreventExitStatus=78`): a bad file fails once and says why, instead of a crash loop
+/// until the start limit. Any other failure stays exit 1.
+#[test]
+fn a_configuration_error_exits_78_and_says_so() {
+    let dir = std::env::temp_dir().join(format!("hqt_hal_cfg_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad_value = dir.join("rate.toml");
+    std::fs::write(&bad_value, "rate-hz = 5.0\n").unwrap();
+    let unknown_key = dir.join("key.toml");
+    std::fs::write(&unknown_key, "rate-hzz = 500.0\n").unwrap();
+    for file in [&bad_value, &unknown_key] {
+        let out = hal(&["--config", file.to_str().unwrap(), "--dry-run"], b"");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.code(), Some(i32::from(msgs::process::EXIT_CONFIG)), "{}: {err}", file.display());
+        assert!(err.contains("configuration error"), "{err}");
+    }
+    let out = hal(&["decode", dir.join("missing.bin").to_str().unwrap()], b"");
+    assert_eq!(out.code(), Some(1), "a missing input file is not a configuration error");
+    let _ = std::fs::remove_dir_all(&dir);
+}

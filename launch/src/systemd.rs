@@ -7,7 +7,8 @@
 //! reference notes, systemd 252):
 //! - `Type=notify`: READY from the process once its ports are open, `WatchdogSec=` fed by the
 //!   process's helper thread while its loop beats (`msgs::process::SystemdNotify`).
-//! - `Restart=on-failure` with the start limit in `[Unit]` (in `[Service]` 252 half-applies it).
+//! - `Restart=on-failure` with the start limit in `[Unit]` (in `[Service]` 252 half-applies it),
+//!   and no restart after a configuration error (`RestartPreventExitStatus=78`, EX_CONFIG).
 //! - No `Requires=`/`BindsTo=` between processes: a restart never restarts another process; each
 //!   survives a missing neighbour with its data-age watchdogs. `PartOf=` the target, so stopping
 //!   the target stops the stack; `After=` the earlier processes of the stack file, so it stops in
@@ -140,6 +141,8 @@ pub fn service_unit(stack: &StackSpec, p: &ProcessSpec, source: &str) -> String 
     }
     let _ = writeln!(u, "Restart={}", if p.restart == RestartPolicy::Always { "always" } else { "on-failure" });
     let _ = writeln!(u, "RestartSec=500ms");
+    // A configuration error (EX_CONFIG) fails the unit at once instead of a crash loop.
+    let _ = writeln!(u, "RestartPreventExitStatus={}", msgs::process::EXIT_CONFIG);
     let _ = writeln!(u, "TimeoutStartSec=15s");
     // SIGTERM starts the process's own shutdown (the hal's damping tail); SIGKILL only after
     // TimeoutStopSec, which is longer than the tail.
@@ -334,6 +337,8 @@ mod tests {
                     }
                 }
                 assert_eq!(values(&f.text, "Service", "Restart").len(), 1, "{}", f.name);
+                // A configuration error (the hal's exit 78) is not retried.
+                assert_eq!(values(&f.text, "Service", "RestartPreventExitStatus"), ["78"], "{}", f.name);
                 assert!(values(&f.text, "Unit", "StartLimitBurst").len() == 1 && values(&f.text, "Unit", "StartLimitIntervalSec").len() == 1, "{}", f.name);
             }
         }

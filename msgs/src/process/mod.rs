@@ -25,6 +25,10 @@ pub use shutdown::{install_shutdown_handler, request_shutdown, shutdown_requeste
 pub use timing::{resident_with_capacity, sleep_until_ns, JitterWindow, PeriodicTimer};
 pub use watchdog::Watchdog;
 
+/// Exit status of a process that stops on a configuration error (`EX_CONFIG`, sysexits.h):
+/// restarting it cannot help, so the generated units list it in `RestartPreventExitStatus=`.
+pub const EXIT_CONFIG: u8 = 78;
+
 /// What [`init`] set up; keep it alive for the life of the process (it flushes the log on drop).
 pub struct ProcessContext {
     /// Keeps the non-blocking log writer alive.
