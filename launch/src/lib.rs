@@ -15,4 +15,4 @@ pub mod variant;
 
 pub use stack::{ProcessSpec, RestartPolicy, ScenarioSpec, StackSpec, DEFAULT_STACK, DEMO_STACK};
 pub use supervisor::{Outcome, Supervisor, SUMMARY_MARKER};
-pub use variant::{RunOptions, StackClock};
+pub use variant::{FifoMode, RunOptions, StackClock};

@@ -48,6 +48,11 @@ struct Args {
     /// lockstep (deterministic, the default) or realtime.
     #[arg(long, value_parser = launch::StackClock::parse)]
     clock: Option<launch::StackClock>,
+    /// SCHED_FIFO for the 1 kHz loops (the processes with an `rt_priority`, as the robot's units
+    /// run them): auto (real-time clock only), on, off. Refused by the kernel: a warning, and
+    /// they run at normal priority.
+    #[arg(long, default_value = "auto", value_parser = launch::FifoMode::parse)]
+    fifo: launch::FifoMode,
     /// Run without the stack's planner (the tracker's stand LQR alone, for comparison).
     #[arg(long)]
     no_planner: bool,
@@ -322,12 +327,29 @@ fn main() {
         }
         stack.scenario.timeout_s = t;
     }
-    let opts = launch::RunOptions { push: args.push, push_at: args.push_at, clock: args.clock, no_planner: args.no_planner, scenario: args.scenario.clone() };
+    let opts = launch::RunOptions {
+        push: args.push,
+        push_at: args.push_at,
+        clock: args.clock,
+        no_planner: args.no_planner,
+        scenario: args.scenario.clone(),
+        fifo: args.fifo,
+    };
     let root = binaries::workspace_root().unwrap_or_else(|| PathBuf::from("."));
     let resolved = stack.resolve(&opts, &root, &out_dir).unwrap_or_else(|e| fail(&e));
     // Alternatives (`alternative_to`) are swapped in, never started with their primary.
     let alternatives: Vec<launch::ProcessSpec> = stack.processes.iter().filter(|p| p.alternative_to.is_some()).cloned().collect();
     stack.processes = stack.launched();
+    let fifo = match stack.processes.iter().filter_map(|p| p.rt_priority).max().filter(|_| resolved.fifo) {
+        None => "off".to_string(),
+        Some(prio) => match launch::FifoMode::permitted(prio) {
+            Ok(()) => "granted".to_string(),
+            Err(e) => {
+                eprintln!("[launch] the 1 kHz loops ask for SCHED_FIFO but this user may not have it ({e}): they run at normal priority");
+                format!("refused: {e}")
+            }
+        },
+    };
     let prefix = args.prefix.clone().or(stack.prefix.clone()).unwrap_or_else(|| format!("hq_{}_{}", stack.name, std::process::id()));
 
     let out = out_dir.display().to_string();
@@ -448,7 +470,7 @@ fn main() {
             reports.iter().map(|r| serde_json::json!({"name": r.name, "restarts": r.restarts, "exit_code": r.exit_code, "failed": r.failed})).collect();
         let summary = serde_json::json!({
             "stack": stack.name, "prefix": prefix, "outcome": outcome.as_str(), "ok": ok, "out_dir": out,
-            "clock": resolved.clock.as_arg(), "planner": resolved.planner, "push_mps": args.push, "push_at_s": args.push_at,
+            "clock": resolved.clock.as_arg(), "planner": resolved.planner, "fifo": fifo, "push_mps": args.push, "push_at_s": args.push_at,
             "scenario": resolved.scenario.as_ref().map(|s| s.display().to_string()),
             "duration_s": start.elapsed().as_secs_f64(), "scenario_value": scenario_value,
             "processes": procs, "summaries": sink.summaries,

@@ -77,6 +77,69 @@ pub struct RunOptions {
     /// Scenario file to run instead of the stack's `[scenario] file` (`--push` / `--push-at`
     /// still apply on top of it).
     pub scenario: Option<PathBuf>,
+    /// Whether the 1 kHz loops (`rt_priority`) are asked for SCHED_FIFO. Default
+    /// [`FifoMode::Off`] (a library caller such as `launch systemd` leaves it to the units).
+    pub fifo: FifoMode,
+}
+
+/// When `launch` asks the processes with an `rt_priority` for SCHED_FIFO (`--fifo-priority N`,
+/// which each applies to its control thread and warns if the kernel refuses), as the robot's
+/// systemd units run them (`CPUSchedulingPolicy=fifo`). The planner never gets it.
+///
+/// Why real time wants it: on 2 cores the planner's rollout threads otherwise share the CPU
+/// with the simulated robot, the estimator and the tracker at equal priority, and those 1 kHz
+/// loops lose ticks — a simulation artefact the robot, whose loops are FIFO, does not have
+/// (measured on the main job at 1.0 m/s: without it the tracker ran 5 419 of 6 000 ticks and the
+/// bridge's state-to-command latency p99 was 4.5 ms; with it 5 995 and 1.0 ms). Lock-step results
+/// do not depend on scheduling, so `auto` leaves them alone.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FifoMode {
+    /// FIFO on the real-time clock, not in lock-step (the `launch` command's default).
+    Auto,
+    /// Always.
+    On,
+    /// Never.
+    #[default]
+    Off,
+}
+
+impl FifoMode {
+    /// `auto` / `on` / `off`.
+    pub fn parse(s: &str) -> Result<Self, String> {
+        match s {
+            "auto" => Ok(FifoMode::Auto),
+            "on" => Ok(FifoMode::On),
+            "off" => Ok(FifoMode::Off),
+            o => Err(format!("--fifo auto|on|off, not `{o}`")),
+        }
+    }
+
+    /// Whether this user may run a thread at SCHED_FIFO `priority` (CAP_SYS_NICE, or an
+    /// RLIMIT_RTPRIO that high): tried on a thread of our own, which then exits.
+    pub fn permitted(priority: u8) -> Result<(), String> {
+        std::thread::spawn(move || {
+            let param = libc::sched_param { sched_priority: i32::from(priority) };
+            // SAFETY: sched_setscheduler on the calling thread (pid 0) with a valid param struct.
+            let rc = unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) };
+            if rc == 0 {
+                Ok(())
+            } else {
+                Err(std::io::Error::last_os_error().to_string())
+            }
+        })
+        .join()
+        .unwrap_or_else(|_| Err("the probe thread panicked".into()))
+    }
+
+    /// Whether it applies on `clock`.
+    pub fn applies(self, clock: StackClock) -> bool {
+        match self {
+            FifoMode::Auto => clock == StackClock::RealTime,
+            FifoMode::On => true,
+            FifoMode::Off => false,
+        }
+    }
 }
 
 /// What a variation resolved to.
@@ -88,6 +151,8 @@ pub struct Resolved {
     pub scenario: Option<PathBuf>,
     /// Whether a planner runs.
     pub planner: bool,
+    /// Whether the processes with an `rt_priority` were given `--fifo-priority`.
+    pub fifo: bool,
 }
 
 fn is_planner(p: &ProcessSpec) -> bool {
@@ -171,7 +236,11 @@ impl StackSpec {
             }
         };
         let scenario_arg = scenario.as_ref().map(|p| p.display().to_string());
+        let fifo = opts.fifo.applies(clock);
         for p in &mut self.processes {
+            if let Some(prio) = p.rt_priority.filter(|_| fifo && !p.args.iter().any(|a| a == "--fifo-priority")) {
+                p.args.extend(["--fifo-priority".to_string(), prio.to_string()]);
+            }
             for w in &p.when {
                 if w.clock.is_none_or(|c| c == clock) && w.planner.is_none_or(|want| want == planner) {
                     p.args.extend(w.args.iter().cloned());
@@ -185,7 +254,7 @@ impl StackSpec {
                 }
             }
         }
-        Ok(Resolved { clock, scenario, planner })
+        Ok(Resolved { clock, scenario, planner, fifo })
     }
 }
 
@@ -235,6 +304,23 @@ args = ["--wait-for-trajectory"]
             assert!(!bridge.args.iter().any(|a| a == "--wait-for-trajectory"), "{opts:?}");
             assert_eq!(s.processes.iter().any(|p| p.name == "planner"), !opts.no_planner);
         }
+    }
+
+    #[test]
+    fn the_1khz_loops_ask_for_fifo_in_real_time_and_the_planner_never() {
+        let fifo_args = |opts: RunOptions| {
+            let mut s = StackSpec::parse(&STACK.replace("bin = \"sim_bridge\"\n", "bin = \"sim_bridge\"\nrt_priority = 90\n")).unwrap();
+            let r = s.resolve(&opts, &root(), &std::env::temp_dir()).unwrap();
+            let has = |n: &str| s.processes.iter().find(|p| p.name == n).unwrap().args.windows(2).any(|w| w == ["--fifo-priority", "90"]);
+            let planner_has = s.processes.iter().find(|p| p.name == "planner").unwrap().args.iter().any(|a| a == "--fifo-priority");
+            (r.fifo, has("sim_bridge"), planner_has)
+        };
+        let rt = Some(StackClock::RealTime);
+        assert_eq!(fifo_args(RunOptions { clock: rt, fifo: FifoMode::Auto, ..Default::default() }), (true, true, false));
+        assert_eq!(fifo_args(RunOptions { fifo: FifoMode::Auto, ..Default::default() }), (false, false, false), "lock-step");
+        assert_eq!(fifo_args(RunOptions { fifo: FifoMode::On, ..Default::default() }), (true, true, false));
+        assert_eq!(fifo_args(RunOptions { clock: rt, fifo: FifoMode::Off, ..Default::default() }), (false, false, false));
+        assert_eq!(fifo_args(RunOptions { clock: rt, ..Default::default() }), (false, false, false), "the library default leaves scheduling alone");
     }
 
     #[test]
