@@ -11,7 +11,7 @@ use std::time::{Duration, Instant};
 
 use centroidal::PlannerKind;
 use clap::Parser;
-use msgs::process::{init, load_config, shutdown_requested, BusFaults, CommonArgs, JitterWindow, RateLimiter, SystemdNotify};
+use msgs::process::{init, load_config_with, shutdown_requested, BusFaults, CommonArgs, JitterWindow, RateLimiter, SystemdNotify};
 use msgs::{monotonic_ns, Bus, EstimatedState, LoopStats, Trajectory, WaitOutcome, HEALTH_STALE_INPUT};
 use tracing::{error, info, warn};
 
@@ -30,7 +30,7 @@ pub fn main(kind: PlannerKind) {
         PlannerKind::InstantQp => "instant_qp",
     };
     let args = Args::parse();
-    let cfg: PlannerConfig = match load_config(args.common.config.as_deref(), args.common.print_config) {
+    let cfg: PlannerConfig = match load_config_with(args.common.config.as_deref(), &args.common.set, args.common.print_config) {
         Ok(c) => c,
         Err(e) => {
             eprintln!("{name}: {e}");

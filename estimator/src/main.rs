@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 
 use clap::Parser;
 use estimator::{Estimator, EstimatorConfig};
-use msgs::process::{init, load_config, shutdown_requested, BusFaults, CommonArgs, JitterWindow, RateLimiter};
+use msgs::process::{init, load_config_with, shutdown_requested, BusFaults, CommonArgs, JitterWindow, RateLimiter};
 use msgs::{monotonic_ns, Bus, EstimatedState, LoopStats, LowState, WaitOutcome};
 use tracing::{error, info, warn};
 
@@ -25,7 +25,7 @@ struct Args {
 
 fn main() {
     let args = Args::parse();
-    let cfg: EstimatorConfig = match load_config(args.common.config.as_deref(), args.common.print_config) {
+    let cfg: EstimatorConfig = match load_config_with(args.common.config.as_deref(), &args.common.set, args.common.print_config) {
         Ok(c) => c,
         Err(e) => {
             eprintln!("estimator: {e}");

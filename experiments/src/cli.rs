@@ -57,6 +57,10 @@ pub struct SweepArgs {
     /// Input delay, ms (`input-delay-s`; the real A1 has about 10).
     #[arg(long, default_value_t = 0.0)]
     pub delay_ms: f64,
+    /// Override a setting of the stacks' processes, PROCESS.KEY=VALUE (repeatable; `launch --set`),
+    /// e.g. `--controllers hilqr --set planner.real-time-iterations=2`. Part of each trial's identity.
+    #[arg(long = "set", value_name = "PROCESS.KEY=VALUE")]
+    pub sets: Vec<String>,
     /// Table III: length of the motor block, ms.
     #[arg(long, default_value_t = 150.0)]
     pub block_ms: f64,

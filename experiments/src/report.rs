@@ -44,6 +44,9 @@ fn describe(o: &TrialOptions) -> String {
     if o.joint_perturbation_rad > 0.0 {
         s.push(format!("initial joints ± {} rad (seeded)", o.joint_perturbation_rad));
     }
+    if !o.sets.is_empty() {
+        s.push(format!("settings `{}`", o.sets.join("`, `")));
+    }
     s.join(", ")
 }
 

@@ -37,6 +37,7 @@ pub fn trial_options(table: Table, a: &SweepArgs) -> TrialOptions {
             Table::Table2 => 0.0,
             Table::Table3 => 0.02,
         }),
+        sets: a.sets.clone(),
     }
 }
 

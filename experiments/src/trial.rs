@@ -94,6 +94,9 @@ pub struct TrialOptions {
     pub duration_s: Option<f64>,
     /// Amplitude of the seeded initial joint perturbation, rad (0: the stand pose).
     pub joint_perturbation_rad: f64,
+    /// `PROCESS.KEY=VALUE` overrides of the stack's settings (`launch --set`), in order.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub sets: Vec<String>,
 }
 
 /// One trial.
@@ -141,7 +144,7 @@ impl TrialSpec {
             o.delay_ms,
             opt(o.duration_s),
             o.joint_perturbation_rad
-        )
+        ) + &o.sets.iter().map(|s| format!(" set={s}")).collect::<String>()
     }
 
     /// Directory name of the trial: readable head plus a hash of the whole id (two trials that
@@ -286,6 +289,9 @@ pub fn launch_command(spec: &TrialSpec, paths: &Paths, dir: &Path, scenario: &Pa
         .arg(&spec.options.clock)
         .arg("--timeout-s")
         .arg(paths.timeout_s.to_string());
+    for s in &spec.options.sets {
+        cmd.arg("--set").arg(s);
+    }
     cmd
 }
 
@@ -340,7 +346,15 @@ pub(crate) mod tests {
     use super::*;
 
     pub(crate) fn options() -> TrialOptions {
-        TrialOptions { clock: "lock-step".into(), friction: None, mass_scale: None, delay_ms: 0.0, duration_s: None, joint_perturbation_rad: 0.0 }
+        TrialOptions {
+            clock: "lock-step".into(),
+            friction: None,
+            mass_scale: None,
+            delay_ms: 0.0,
+            duration_s: None,
+            joint_perturbation_rad: 0.0,
+            sets: Vec::new(),
+        }
     }
 
     pub(crate) fn push(c: Controller, v: f64, at: f64) -> TrialSpec {
@@ -362,6 +376,7 @@ pub(crate) mod tests {
             TrialSpec { options: TrialOptions { delay_ms: 10.0, ..options() }, ..a.clone() },
             TrialSpec { options: TrialOptions { duration_s: Some(3.0), ..options() }, ..a.clone() },
             TrialSpec { options: TrialOptions { joint_perturbation_rad: 0.02, ..options() }, ..a.clone() },
+            TrialSpec { options: TrialOptions { sets: vec!["planner.real-time-iterations=2".into()], ..options() }, ..a.clone() },
             TrialSpec { table: Table::Table3, push_mps: None, push_at_s: None, block_at_s: Some(1.0), block_ms: Some(150.0), ..a.clone() },
         ];
         let mut ids: Vec<String> = variants.iter().map(|v| v.id()).chain([a.id()]).collect();
@@ -396,6 +411,11 @@ pub(crate) mod tests {
                 "900"
             ]
         );
+        let mut spec = push(Controller::Hilqr, 1.0, 0.601);
+        spec.options.sets = vec!["planner.real-time-iterations=2".into()];
+        let args: Vec<String> =
+            launch_command(&spec, &paths, Path::new("/o/t"), Path::new("/s.toml")).get_args().map(|a| a.to_string_lossy().into_owned()).collect();
+        assert_eq!(args[args.len() - 2..], ["--set", "planner.real-time-iterations=2"]);
     }
 
     #[test]

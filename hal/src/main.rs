@@ -7,7 +7,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use hal::HalConfig;
-use msgs::process::{init, load_config, CommonArgs};
+use msgs::process::{init, load_config_with, CommonArgs};
 
 #[derive(Parser)]
 #[command(name = "hal", about = "Unitree A1 low-level UDP bridge with a safety layer", args_conflicts_with_subcommands = true)]
@@ -132,7 +132,7 @@ impl From<String> for Failure {
 }
 
 fn run(a: RunArgs) -> Result<(), Failure> {
-    let mut cfg: HalConfig = load_config(a.common.config.as_deref(), false).map_err(|e| Failure::Config(e.to_string()))?;
+    let mut cfg: HalConfig = load_config_with(a.common.config.as_deref(), &a.common.set, false).map_err(|e| Failure::Config(e.to_string()))?;
     if let Some(v) = a.robot_addr {
         cfg.robot_addr = v;
     }

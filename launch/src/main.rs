@@ -53,6 +53,10 @@ struct Args {
     /// they run at normal priority.
     #[arg(long, default_value = "auto", value_parser = launch::FifoMode::parse)]
     fifo: launch::FifoMode,
+    /// Override a process's setting, PROCESS.KEY=VALUE (repeatable): `--set KEY=VALUE` for that
+    /// process, on top of its --config file, e.g. `--set planner.real-time-iterations=2`.
+    #[arg(long = "set", value_name = "PROCESS.KEY=VALUE")]
+    sets: Vec<String>,
     /// Run without the stack's planner (the tracker's stand LQR alone, for comparison).
     #[arg(long)]
     no_planner: bool,
@@ -334,6 +338,7 @@ fn main() {
         no_planner: args.no_planner,
         scenario: args.scenario.clone(),
         fifo: args.fifo,
+        sets: args.sets.clone(),
     };
     let root = binaries::workspace_root().unwrap_or_else(|| PathBuf::from("."));
     let resolved = stack.resolve(&opts, &root, &out_dir).unwrap_or_else(|e| fail(&e));
@@ -470,7 +475,7 @@ fn main() {
             reports.iter().map(|r| serde_json::json!({"name": r.name, "restarts": r.restarts, "exit_code": r.exit_code, "failed": r.failed})).collect();
         let summary = serde_json::json!({
             "stack": stack.name, "prefix": prefix, "outcome": outcome.as_str(), "ok": ok, "out_dir": out,
-            "clock": resolved.clock.as_arg(), "planner": resolved.planner, "fifo": fifo, "push_mps": args.push, "push_at_s": args.push_at,
+            "clock": resolved.clock.as_arg(), "planner": resolved.planner, "fifo": fifo, "sets": args.sets, "push_mps": args.push, "push_at_s": args.push_at,
             "scenario": resolved.scenario.as_ref().map(|s| s.display().to_string()),
             "duration_s": start.elapsed().as_secs_f64(), "scenario_value": scenario_value,
             "processes": procs, "summaries": sink.summaries,

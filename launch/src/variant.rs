@@ -80,6 +80,10 @@ pub struct RunOptions {
     /// Whether the 1 kHz loops (`rt_priority`) are asked for SCHED_FIFO. Default
     /// [`FifoMode::Off`] (a library caller such as `launch systemd` leaves it to the units).
     pub fifo: FifoMode,
+    /// `PROCESS.KEY=VALUE` overrides of the processes' settings: `--set KEY=VALUE` appended to
+    /// PROCESS's arguments (`msgs::process::load_config_with`), e.g.
+    /// `planner.real-time-iterations=2`.
+    pub sets: Vec<String>,
 }
 
 /// When `launch` asks the processes with an `rt_priority` for SCHED_FIFO (`--fifo-priority N`,
@@ -235,6 +239,21 @@ impl StackSpec {
                 }
             }
         };
+        for item in &opts.sets {
+            let (name, setting) = item
+                .split_once('.')
+                .filter(|(n, s)| !n.is_empty() && s.contains('='))
+                .ok_or_else(|| format!("--set {item}: expected PROCESS.KEY=VALUE (e.g. planner.real-time-iterations=2)"))?;
+            let mut found = false;
+            for p in self.processes.iter_mut().filter(|p| p.name == name) {
+                p.args.extend(["--set".to_string(), setting.to_string()]);
+                found = true;
+            }
+            if !found {
+                let names: Vec<&str> = self.processes.iter().map(|p| p.name.as_str()).collect();
+                return Err(format!("--set {item}: the stack has no process `{name}` (it has {})", names.join(", ")));
+            }
+        }
         let scenario_arg = scenario.as_ref().map(|p| p.display().to_string());
         let fifo = opts.fifo.applies(clock);
         for p in &mut self.processes {
@@ -321,6 +340,21 @@ args = ["--wait-for-trajectory"]
         assert_eq!(fifo_args(RunOptions { fifo: FifoMode::On, ..Default::default() }), (true, true, false));
         assert_eq!(fifo_args(RunOptions { clock: rt, fifo: FifoMode::Off, ..Default::default() }), (false, false, false));
         assert_eq!(fifo_args(RunOptions { clock: rt, ..Default::default() }), (false, false, false), "the library default leaves scheduling alone");
+    }
+
+    #[test]
+    fn settings_overrides_go_to_the_named_process() {
+        let mut s = StackSpec::parse(STACK).unwrap();
+        let sets = vec!["planner.real-time-iterations=2".to_string(), "planner.weights.position-xy=1000".into()];
+        s.resolve(&RunOptions { sets, ..Default::default() }, &root(), &std::env::temp_dir()).unwrap();
+        let planner = &s.processes.iter().find(|p| p.name == "planner").unwrap().args;
+        assert_eq!(planner[2..], ["--set", "real-time-iterations=2", "--set", "weights.position-xy=1000"]);
+        assert!(!s.processes.iter().find(|p| p.name == "sim_bridge").unwrap().args.iter().any(|a| a == "--set"));
+        for bad in ["tracker.kp=1", "planner", "planner.x", ".x=1"] {
+            let mut s = StackSpec::parse(STACK).unwrap();
+            let e = s.resolve(&RunOptions { sets: vec![bad.into()], ..Default::default() }, &root(), &std::env::temp_dir()).unwrap_err();
+            assert!(e.contains(bad), "{bad}: {e}");
+        }
     }
 
     #[test]

@@ -16,7 +16,7 @@ use std::time::{Duration, Instant};
 use clap::Parser;
 use dynamics::StanceSet;
 use hilqr::SolveStatus;
-use msgs::process::{init, load_config, shutdown_requested, BusFaults, CommonArgs, JitterWindow, RateLimiter, SystemdNotify};
+use msgs::process::{init, load_config_with, shutdown_requested, BusFaults, CommonArgs, JitterWindow, RateLimiter, SystemdNotify};
 use msgs::{monotonic_ns, Bus, EstimatedState, LoopStats, Trajectory, WaitOutcome};
 use planner::A1;
 use planner_process::worker::{self, FromWorker, Job, SolveSummary};
@@ -40,7 +40,7 @@ struct Args {
 
 fn main() {
     let args = Args::parse();
-    let cfg: PlannerConfig = match load_config::<PlannerConfig>(args.common.config.as_deref(), args.common.print_config) {
+    let cfg: PlannerConfig = match load_config_with::<PlannerConfig>(args.common.config.as_deref(), &args.common.set, args.common.print_config) {
         Ok(c) => PlannerConfig { gait_reference: args.gait_reference.clone().or(c.gait_reference), ..c },
         Err(e) => {
             eprintln!("planner: {e}");

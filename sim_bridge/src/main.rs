@@ -1,7 +1,7 @@
 //! `sim_bridge`: the simulated A1 on the bus. See the library docs for what it does.
 
 use clap::Parser;
-use msgs::process::{init, load_config, CommonArgs};
+use msgs::process::{init, load_config_with, CommonArgs};
 use msgs::Bus;
 use sim_bridge::bridge::Bridge;
 use sim_bridge::config::{BridgeConfig, ClockMode};
@@ -31,7 +31,7 @@ struct Args {
 
 fn main() {
     let args = Args::parse();
-    let mut config: BridgeConfig = match load_config(args.common.config.as_deref(), false) {
+    let mut config: BridgeConfig = match load_config_with(args.common.config.as_deref(), &args.common.set, false) {
         Ok(c) => c,
         Err(e) => fail(&e.to_string()),
     };

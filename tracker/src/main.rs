@@ -25,7 +25,7 @@
 use std::time::{Duration, Instant};
 
 use clap::Parser;
-use msgs::process::{init, load_config, shutdown_requested, BusFaults, CommonArgs, JitterWindow, RateLimiter};
+use msgs::process::{init, load_config_with, shutdown_requested, BusFaults, CommonArgs, JitterWindow, RateLimiter};
 use msgs::{monotonic_ns, Bus, EstimatedState, LoopStats, LowCmd, MotorCmd, OperatorCommand, OperatorMode, Trajectory, WaitOutcome, HEALTH_STALE_INPUT};
 use serde::{Deserialize, Serialize};
 use tracing::{error, info, warn};
@@ -137,7 +137,7 @@ fn damping(est: Option<&EstimatedState>, kd: f64) -> [MotorCmd; robot::NUM_MOTOR
 
 fn main() {
     let args = Args::parse();
-    let cfg: TrackerConfig = match load_config(args.common.config.as_deref(), args.common.print_config) {
+    let cfg: TrackerConfig = match load_config_with(args.common.config.as_deref(), &args.common.set, args.common.print_config) {
         Ok(c) => c,
         Err(e) => {
             eprintln!("tracker: {e}");

@@ -13,6 +13,10 @@ pub struct CommonArgs {
     /// TOML configuration file (optional and partial: missing keys take their defaults).
     #[arg(long)]
     pub config: Option<PathBuf>,
+    /// Override one setting of the configuration, KEY=VALUE (repeatable; dotted keys reach
+    /// sub-tables: `weights.position-xy=1000`); applied after --config, in order.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
     /// Print the effective configuration as TOML and exit.
     #[arg(long)]
     pub print_config: bool,

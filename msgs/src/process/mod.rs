@@ -16,7 +16,7 @@ mod timing;
 mod watchdog;
 
 pub use cli::CommonArgs;
-pub use config::{load_config, ConfigError};
+pub use config::{apply_override, load_config, load_config_with, ConfigError};
 pub use faults::BusFaults;
 pub use logging::{init_logging, LogGuard, RateLimiter};
 pub use realtime::{apply_realtime, RealtimeSettings};
