@@ -105,6 +105,22 @@ impl<M: Copy, const NX: usize, const NU: usize> Trajectory<M, NX, NU> {
     pub fn horizon(&self) -> usize {
         self.us.len()
     }
+    /// Makes `self` a copy of `other`; allocates nothing when both have the same shape
+    /// (horizon, event capacity, substep trace), as the buffers of one solver do.
+    pub fn copy_from(&mut self, other: &Self) {
+        self.t0 = other.t0;
+        self.dt = other.dt;
+        self.cost = other.cost;
+        copy_vec(&mut self.xs, &other.xs);
+        copy_vec(&mut self.us, &other.us);
+        copy_vec(&mut self.modes, &other.modes);
+        copy_vec(&mut self.transitions_before, &other.transitions_before);
+        copy_nested(&mut self.events, &other.events);
+        self.trace.substeps = other.trace.substeps;
+        copy_vec(&mut self.trace.xs, &other.trace.xs);
+        copy_vec(&mut self.trace.modes, &other.trace.modes);
+        copy_vec(&mut self.trace.us, &other.trace.us);
+    }
     /// t_k.
     pub fn time(&self, k: usize) -> f64 {
         self.t0 + k as f64 * self.dt
@@ -162,5 +178,22 @@ impl<M: Copy, const NX: usize, const NU: usize> Trajectory<M, NX, NU> {
         let mut seq = vec![self.modes[0]];
         seq.extend(self.all_events().map(|(_, e)| e.to));
         seq
+    }
+}
+
+/// `dst = src`, reusing `dst`'s capacity.
+pub(crate) fn copy_vec<T: Copy>(dst: &mut Vec<T>, src: &[T]) {
+    dst.clear();
+    dst.extend_from_slice(src);
+}
+
+/// `dst = src` for a list of lists, reusing every inner list's capacity.
+pub(crate) fn copy_nested<T: Copy>(dst: &mut Vec<Vec<T>>, src: &[Vec<T>]) {
+    dst.truncate(src.len());
+    for (d, s) in dst.iter_mut().zip(src) {
+        copy_vec(d, s);
+    }
+    for s in &src[dst.len()..] {
+        dst.push(s.clone());
     }
 }

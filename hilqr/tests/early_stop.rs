@@ -7,11 +7,18 @@ use hilqr::solver::line_search::{acceptance_limit, accepts};
 use hilqr::solver::LineSearchSettings;
 use hilqr::systems::ball_mpc::{run_ball_mpc, vi_a_reference, BallMpcConfig, BallMpcRun};
 
-fn run(early_stop: bool, threads: usize) -> BallMpcRun {
+/// `reuse` off by default here: a kept reference rollout is never abandoned, and in this MPC
+/// the reference is most of what early stop abandons.
+fn run_with(early_stop: bool, reuse_reference_rollout: bool, threads: usize) -> BallMpcRun {
     let reference = vi_a_reference().expect("target");
-    let cfg = BallMpcConfig { steps: 300, line_search: LineSearchSettings { early_stop, ..LineSearchSettings::parallel(12) }, ..BallMpcConfig::vi_a(true) };
+    let ls = LineSearchSettings { early_stop, reuse_reference_rollout, ..LineSearchSettings::parallel(12) };
+    let cfg = BallMpcConfig { steps: 300, line_search: ls, ..BallMpcConfig::vi_a(true) };
     let pool = std::sync::Arc::new(rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool"));
     run_ball_mpc(&cfg, &reference, Some(pool)).expect("run")
+}
+
+fn run(early_stop: bool, threads: usize) -> BallMpcRun {
+    run_with(early_stop, false, threads)
 }
 
 fn bits(r: &BallMpcRun) -> Vec<u64> {
@@ -33,6 +40,8 @@ fn abandoning_hopeless_candidates_changes_no_bit_of_the_closed_loop() {
     );
     // The budget depends only on each candidate: the same bits on one thread.
     assert_eq!(bits(&run(true, 1)), bits(&early));
+    // With the reference rolled out once per solve (the default) as well.
+    assert_eq!(bits(&run_with(true, true, 2)), bits(&full));
 }
 
 #[test]

@@ -53,6 +53,16 @@ pub struct ProblemSettings {
     /// (`hilqr::solver::LineSearchSettings::early_stop`; the A1 cost's terms are non-negative).
     /// The same iterates either way. Default true.
     pub early_stop: bool,
+    /// Roll out α = 0 (the iterate under the new gains) in every line search
+    /// (`hilqr::solver::LineSearchSettings::include_zero_step`). Since the rollouts follow the
+    /// iterate's own substeps and motor split it reproduces the iterate (planner/README.md,
+    /// "Source 3"), so it is rarely accepted; without it a first batch of two step sizes is one
+    /// round of rollouts on two threads instead of two. Default true.
+    pub zero_step: bool,
+    /// Roll the target candidate out once per solve and rescore that rollout in later line
+    /// searches (`hilqr::solver::LineSearchSettings::reuse_reference_rollout`; the same bits).
+    /// Default true.
+    pub reuse_reference_rollout: bool,
     /// Iteration cap. Default 30.
     pub max_iterations: usize,
     /// Converged when |δJ| ≤ this. Default 1e-3.
@@ -80,6 +90,8 @@ impl Default for ProblemSettings {
             step_sizes: 12,
             first_batch: 0,
             early_stop: true,
+            zero_step: true,
+            reuse_reference_rollout: true,
             max_iterations: 30,
             convergence_tol: 1e-3,
             weights: A1Weights::default(),
@@ -106,6 +118,8 @@ impl ProblemSettings {
         s.line_search.mode = LineSearchMode::Parallel;
         s.line_search.first_batch = self.first_batch;
         s.line_search.early_stop = self.early_stop;
+        s.line_search.include_zero_step = self.zero_step;
+        s.line_search.reuse_reference_rollout = self.reuse_reference_rollout;
         s.integrator.method = StepMethod::Exact;
         s
     }

@@ -39,6 +39,11 @@ pub struct PlannerConfig {
     /// Abandon line-search rollouts that can no longer be accepted
     /// (`planner::ProblemSettings::early_stop`; the plans are the same bits). Default true.
     pub early_stop: bool,
+    /// Roll out α = 0 in every line search (`planner::ProblemSettings::zero_step`). Default true.
+    pub zero_step: bool,
+    /// Roll the target candidate out once per solve (`planner::ProblemSettings::reuse_reference_rollout`;
+    /// the same plans). Default true.
+    pub reuse_reference_rollout: bool,
     /// Iterations per solve in lock-step (where there is no budget). Default 4: about what
     /// the 0.25 s budget allows in real time on this machine (44-74 ms per iteration).
     pub lock_step_iterations: usize,
@@ -105,6 +110,8 @@ impl Default for PlannerConfig {
             step_sizes: p.step_sizes,
             first_batch: p.first_batch,
             early_stop: p.early_stop,
+            zero_step: p.zero_step,
+            reuse_reference_rollout: p.reuse_reference_rollout,
             lock_step_iterations: 4,
             real_time_iterations: p.max_iterations,
             budget_ms: 250.0,
@@ -154,6 +161,8 @@ impl PlannerConfig {
             step_sizes: self.step_sizes,
             first_batch: self.first_batch,
             early_stop: self.early_stop,
+            zero_step: self.zero_step,
+            reuse_reference_rollout: self.reuse_reference_rollout,
             weights: self.weights,
             foot_slip: self.foot_slip,
             ..planner::ProblemSettings::default()

@@ -133,6 +133,14 @@ impl<M: Copy, const NX: usize, const NU: usize> RolloutBuffer<M, NX, NU> {
     pub fn horizon(&self) -> usize {
         self.traj.horizon()
     }
+    /// Makes `self` a copy of `other`; allocates nothing between buffers of the same shape.
+    pub fn copy_from(&mut self, other: &Self) {
+        self.traj.copy_from(&other.traj);
+        crate::trajectory::copy_nested(&mut self.event_substeps, &other.event_substeps);
+        self.forces_per_knot = other.forces_per_knot;
+        crate::trajectory::copy_vec(&mut self.contact_forces, &other.contact_forces);
+        crate::trajectory::copy_vec(&mut self.gain_knots, &other.gain_knots);
+    }
     /// Starts knot k: records its state, mode and the transitions before it, clears its events.
     pub fn begin_knot(&mut self, k: usize, x: &State<NX>, mode: M, transitions: usize) {
         self.traj.xs[k] = *x;

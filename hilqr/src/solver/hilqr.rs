@@ -69,6 +69,13 @@ where
     pub(super) line_search_log: LineSearchRecord,
     /// Per candidate of the batch being rolled out, the cost above which it is abandoned.
     pub(super) budget_limits: Vec<f64>,
+    /// The reference candidate's last complete rollout from this solve's start
+    /// ([`super::settings::LineSearchSettings::reuse_reference_rollout`]).
+    reference_rollout: RolloutBuffer<S::Mode, NX, NU>,
+    /// Whether `reference_rollout` is that of the current start, window and settings; cleared
+    /// by everything that could change it (a new solve, the candidate's or the iterate's
+    /// window edited, a resume under possibly new settings).
+    reference_rollout_valid: bool,
 }
 
 impl<S, C, const NX: usize, const NDX: usize, const NU: usize> Solver<S, C, NX, NDX, NU, EventDrivenRollout>
@@ -126,6 +133,8 @@ where
             line_search_log: LineSearchRecord::EMPTY,
             budget_limits: Vec::with_capacity(settings.line_search.max_tries + 2),
             reference_candidate: ReferenceCandidate { traj: Trajectory::new(n, t0, dt, mode, me), gains: Gains::new(n), enabled: false },
+            reference_rollout: RolloutBuffer::new(&shape, t0, dt, mode),
+            reference_rollout_valid: false,
             generation: 0,
             pool: None,
             on_iterate: None,
@@ -146,6 +155,7 @@ where
     }
     /// Mutable access to the reference (for warm starts that shift or replace it).
     pub fn trajectory_mut(&mut self) -> &mut Trajectory<S::Mode, NX, NU> {
+        self.reference_rollout_valid = false;
         &mut self.reference.traj
     }
     /// The reference as the rollout engine returned it (with event substeps and contact forces).
@@ -170,6 +180,7 @@ where
     }
     /// The MPC reference candidate (set its window and `enabled`; see [`ReferenceCandidate`]).
     pub fn reference_candidate_mut(&mut self) -> &mut ReferenceCandidate<S::Mode, NX, NDX, NU> {
+        self.reference_rollout_valid = false;
         &mut self.reference_candidate
     }
     /// The thread pool of parallel line searches (`None`: the calling thread runs the batch).
@@ -202,6 +213,7 @@ where
     /// t₀ advances by k·Δ; the `k` freed tail knots hold the last valid knot (overwrite them
     /// through [`Solver::trajectory_mut`] and [`Solver::gains_mut`]).
     pub fn shift_horizon(&mut self, k: usize) {
+        self.reference_rollout_valid = false;
         self.reference.traj.shift(k);
         self.gains.shift(k);
     }
@@ -242,6 +254,7 @@ where
     /// Continues iterating from the current reference (which must have been rolled out from
     /// the current start state).
     pub fn resume(&mut self) -> SolveReport<S::Mode> {
+        self.reference_rollout_valid = false;
         self.history.clear();
         self.cancel.clear();
         self.ensure_slots(self.slots_needed());
@@ -330,6 +343,7 @@ where
     }
 
     fn begin_solve(&mut self, x0: &State<NX>, mode0: S::Mode) {
+        self.reference_rollout_valid = false;
         self.x0 = *x0;
         self.mode0 = mode0;
         self.history.clear();
@@ -385,20 +399,40 @@ where
         if let Some(red) = budgeted {
             let j0 = self.reference.traj.cost;
             let ratio = st.line_search.accept_ratio;
-            self.budget_limits.extend(self.candidates[from..].iter().map(|c| acceptance_limit(j0, candidate_expected(red, *c), ratio)));
+            // A reference rollout that will be kept runs to the end, abandoned or not.
+            let keep = st.line_search.reuse_reference_rollout && !self.reference_rollout_valid;
+            self.budget_limits.extend(self.candidates[from..].iter().map(|c| match c {
+                Candidate::Reference if keep => f64::INFINITY,
+                _ => acceptance_limit(j0, candidate_expected(red, *c), ratio),
+            }));
         }
         let scorer = CostOf::<C, NDX>(&self.cost);
+        let end = self.candidates.len().min(self.slots.len());
+        // The reference candidate is always last: a kept rollout of it takes its slot.
+        let reuse = st.line_search.reuse_reference_rollout && self.reference_rollout_valid && end > from && self.candidates[end - 1] == Candidate::Reference;
+        let rolled = if reuse { end - 1 } else { end };
         let batch = PolicyBatch {
             system: &self.system,
             integrator: &st.integrator,
             rule: st.extension,
             iterate: (&self.reference.traj, &self.gains, 2 * self.generation),
             reference: with_reference.then_some((&self.reference_candidate.traj, &self.reference_candidate.gains, 2 * self.generation + 1)),
-            candidates: &self.candidates[from..],
-            budget: budgeted.map(|_| BatchBudget { cost: &scorer, limits: &self.budget_limits }),
+            candidates: &self.candidates[from..rolled],
+            budget: budgeted.map(|_| BatchBudget { cost: &scorer, limits: &self.budget_limits[..rolled - from] }),
         };
-        let end = self.candidates.len().min(self.slots.len());
-        self.rollout.rollout_batch(self.pool.as_deref(), &spec, &batch, &mut self.slots[from..end]);
+        if rolled > from {
+            self.rollout.rollout_batch(self.pool.as_deref(), &spec, &batch, &mut self.slots[from..rolled]);
+        }
+        if reuse {
+            let slot = &mut self.slots[end - 1];
+            slot.buffer.copy_from(&self.reference_rollout);
+            slot.status = Ok(());
+        } else if st.line_search.reuse_reference_rollout {
+            if let Some(i) = (from..end).find(|&i| self.candidates[i] == Candidate::Reference && self.slots[i].status.is_ok()) {
+                self.reference_rollout.copy_from(&self.slots[i].buffer);
+                self.reference_rollout_valid = true;
+            }
+        }
     }
 
     /// Budget or explicit cancellation, if either has ended the solve.

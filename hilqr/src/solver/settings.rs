@@ -99,6 +99,13 @@ pub struct LineSearchSettings {
     /// off to plot every candidate's cost (the paper's Fig. 2).
     #[serde(default = "early_stop_default")]
     pub early_stop: bool,
+    /// Roll the MPC reference candidate out once per solve: its policy and start state do not
+    /// change between the iterations of a solve, so after one complete rollout (the warm start's,
+    /// or the first line search's) later line searches copy that rollout and rescore it under the
+    /// cost of the moment. The same bits as rolling it out each time; a rollout abandoned by
+    /// [`LineSearchSettings::early_stop`] is not kept. Default true.
+    #[serde(default = "early_stop_default")]
+    pub reuse_reference_rollout: bool,
 }
 
 fn early_stop_default() -> bool {
@@ -118,6 +125,7 @@ impl Default for LineSearchSettings {
             include_reference: true,
             first_batch: 0,
             early_stop: true,
+            reuse_reference_rollout: true,
         }
     }
 }
