@@ -168,6 +168,18 @@ impl<M: Copy, const NX: usize, const NU: usize> Trajectory<M, NX, NU> {
             self.us[j] = u_last;
             self.events[j].clear();
         }
+        // The substep trace moves with its knots, so that a policy following the shifted
+        // trajectory still compares against the substeps it was rolled out with (its α = 0 from
+        // the trajectory's own state reproduces it); the freed tail matches no state (NaN).
+        let m = self.trace.substeps;
+        if m > 0 && self.trace.xs.len() == n * m {
+            self.trace.xs.rotate_left(k * m);
+            self.trace.modes.rotate_left(k * m);
+            self.trace.us.rotate_left(k * m);
+            for x in &mut self.trace.xs[(n - k) * m..] {
+                x.fill(f64::NAN);
+            }
+        }
         self.t0 += k as f64 * self.dt;
         self.recount_transitions();
         self.cost = f64::INFINITY;

@@ -46,11 +46,18 @@ pub struct MpcSettings {
     /// Put the stance feet of each start state on the ground and at rest first
     /// ([`StartProjector`]). Default true.
     pub settle_start: bool,
+    /// Plan from a predicted state this many knots ahead (0: from the state itself, the
+    /// paper's). A warm-started solve first rolls the shifted previous plan out from the state
+    /// for `lead_knots`·Δ ([`hilqr::Solver::predict`]: what the robot does meanwhile if it
+    /// follows that plan) and plans from there, so that a plan published after a solve of
+    /// about that long starts where and when the robot is, not behind it. Real time only: a
+    /// lock-step gate needs plans that start at its state.
+    pub lead_knots: usize,
 }
 
 impl Default for MpcSettings {
     fn default() -> Self {
-        Self { problem: ProblemSettings::default(), budget: Some(Duration::from_millis(250)), settle_start: true }
+        Self { problem: ProblemSettings::default(), budget: Some(Duration::from_millis(250)), settle_start: true, lead_knots: 0 }
     }
 }
 
@@ -64,6 +71,7 @@ pub struct Mpc {
     cold_starts: u64,
     start: StartProjector,
     settled: Settled,
+    last_start: f64,
 }
 
 impl Mpc {
@@ -79,7 +87,7 @@ impl Mpc {
 
     fn with_problem(a1: &A1, settings: MpcSettings, mut problem: TrackingProblem) -> Self {
         problem.solver.settings.time_budget = settings.budget;
-        Self { problem, settings, last_t: None, warm_starts: 0, cold_starts: 0, start: StartProjector::new(a1), settled: Settled::default() }
+        Self { problem, settings, last_t: None, warm_starts: 0, cold_starts: 0, start: StartProjector::new(a1), settled: Settled::default(), last_start: 0.0 }
     }
 
     /// The settings.
@@ -98,20 +106,37 @@ impl Mpc {
         };
         let dt = self.settings.problem.dt;
         let n = self.settings.problem.horizon;
-        let elapsed = self.last_t.map(|p| ((t - p) / dt).round());
+        let elapsed = self.warm_shift(t);
         let offset = self.problem.offset_at(t);
         let report = match elapsed {
-            Some(k) if k >= 0.0 && (k as usize) < n => {
-                let k = k as usize;
+            Some(k) => {
                 self.problem.solver.shift_horizon(k);
                 self.problem.solver.trajectory_mut().t0 = t;
                 self.problem.set_offset(offset);
                 self.problem.fill_tail(n - k);
                 self.warm_starts += 1;
-                self.problem.solver.solve_warm(x, mode)
+                let lead = self.settings.lead_knots;
+                let predicted = if lead > 0 { self.problem.solver.predict(x, mode, lead) } else { None };
+                match predicted {
+                    Some((xp, mp)) => {
+                        let tp = t + lead as f64 * dt;
+                        self.problem.solver.shift_horizon(lead);
+                        self.problem.solver.trajectory_mut().t0 = tp;
+                        let offset = self.problem.offset_at(tp);
+                        self.problem.set_offset(offset);
+                        self.problem.fill_tail(n - lead);
+                        self.last_start = tp;
+                        self.problem.solver.solve_warm(&xp, mp)
+                    }
+                    None => {
+                        self.last_start = t;
+                        self.problem.solver.solve_warm(x, mode)
+                    }
+                }
             }
-            _ => {
+            None => {
                 self.cold_starts += 1;
+                self.last_start = t;
                 // The rollouts stamp events on the iterate's clock: start it at t.
                 self.problem.solver.trajectory_mut().t0 = t;
                 self.problem.set_offset(offset);
@@ -119,9 +144,28 @@ impl Mpc {
             }
         };
         if report.is_ok() {
-            self.last_t = Some(t);
+            self.last_t = Some(self.last_start);
         }
         report
+    }
+
+    /// Knots the previous solution is shifted by for a solve at `t`, when it warm-starts (the
+    /// shift plus the lead fit in the horizon); None: a cold start from the target.
+    fn warm_shift(&self, t: f64) -> Option<usize> {
+        let (dt, n) = (self.settings.problem.dt, self.settings.problem.horizon);
+        let k = ((t - self.last_t?) / dt).round();
+        (k >= 0.0 && (k as usize) + self.settings.lead_knots < n).then_some(k as usize)
+    }
+
+    /// Whether a solve at `t` plans from a predicted state `lead_knots` ahead (warm and
+    /// leading; the prediction itself may still fail, see [`Mpc::last_start`]).
+    pub fn leads_at(&self, t: f64) -> bool {
+        self.settings.lead_knots > 0 && self.warm_shift(t).is_some()
+    }
+
+    /// Robot time, s, of the last solve's knot 0: its state's time, or that plus the lead.
+    pub fn last_start(&self) -> f64 {
+        self.last_start
     }
 
     /// Forgets the previous solution: the next solve starts from the target.

@@ -60,7 +60,7 @@ fn a_plan_from_a_noisy_stand_has_no_events_in_its_first_knot_and_stabilising_gai
     let a1 = A1::a1().unwrap();
     let pool = Arc::new(rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap());
     let problem = ProblemSettings { horizon: 20, max_iterations: 2, ..ProblemSettings::default() };
-    let mut mpc = Mpc::new(&a1, MpcSettings { problem, budget: None, settle_start: true }, Some(pool)).unwrap();
+    let mut mpc = Mpc::new(&a1, MpcSettings { problem, budget: None, settle_start: true, lead_knots: 0 }, Some(pool)).unwrap();
     let x = noisy_stand(&a1, [0.002, 0.003]);
     mpc.solve(1.0, &x, StanceSet::ALL4).unwrap();
     let solver = &mpc.problem.solver;

@@ -30,7 +30,7 @@ fn main() {
     for (name, horizon, iterations, steps, first_batch, substeps) in variants {
         let problem = ProblemSettings { horizon, max_iterations: iterations, step_sizes: steps, first_batch, substeps, ..ProblemSettings::default() };
         let built = Instant::now();
-        let mut mpc = Mpc::gait(&a1, MpcSettings { problem, budget: None, settle_start: true }, &gait, Some(Arc::clone(&pool))).expect("mpc");
+        let mut mpc = Mpc::gait(&a1, MpcSettings { problem, budget: None, settle_start: true, lead_knots: 0 }, &gait, Some(Arc::clone(&pool))).expect("mpc");
         let build_ms = built.elapsed().as_secs_f64() * 1e3;
         let mut ms = Vec::new();
         let mut cost = Vec::new();

@@ -51,6 +51,12 @@ pub struct PlannerConfig {
     pub real_time_iterations: usize,
     /// Wall-clock budget of a real-time solve, ms. Default 250 (IV-D).
     pub budget_ms: f64,
+    /// Real time: plan from the state predicted this far ahead (rounded to knots) by rolling the
+    /// previous plan out from the estimate (`planner::MpcSettings::lead_knots`), so that a plan
+    /// that takes about this long to solve starts where the robot is when it arrives; the
+    /// tracker follows the previous plan until its start. A solve then waits for an estimate at
+    /// or after the last plan's start. Default 0 (the paper's: plan from the estimate).
+    pub real_time_lead_ms: f64,
     /// Lock-step: solve only from estimates whose robot time is a multiple of this (the bridge's
     /// gate period). Default 10.
     pub solve_grid_ms: f64,
@@ -115,6 +121,7 @@ impl Default for PlannerConfig {
             lock_step_iterations: 4,
             real_time_iterations: p.max_iterations,
             budget_ms: 250.0,
+            real_time_lead_ms: 0.0,
             solve_grid_ms: 10.0,
             publish_intermediate: true,
             cancel_on_contact_change: true,
@@ -151,6 +158,9 @@ impl PlannerConfig {
         if !(self.solve_grid_ms.is_finite() && self.solve_grid_ms >= 0.0) || !(self.budget_ms.is_finite() && self.budget_ms > 0.0) {
             return bad(format!("solve-grid-ms = {}, budget-ms = {}", self.solve_grid_ms, self.budget_ms));
         }
+        if !(self.real_time_lead_ms.is_finite() && self.real_time_lead_ms >= 0.0 && self.real_time_lead_ms < self.horizon as f64 * self.knot_ms) {
+            return bad(format!("real-time-lead-ms = {} (0 ≤ lead < the horizon)", self.real_time_lead_ms));
+        }
         if self.gait_start_s.is_some_and(|t| !(t.is_finite() && t >= 0.0)) {
             return bad(format!("gait-start-s = {:?} (a robot time ≥ 0 s)", self.gait_start_s));
         }
@@ -167,17 +177,17 @@ impl PlannerConfig {
             foot_slip: self.foot_slip,
             ..planner::ProblemSettings::default()
         };
-        let budget = match clock {
+        let (budget, lead_knots) = match clock {
             Clock::LockStep => {
                 problem.max_iterations = self.lock_step_iterations;
-                None
+                (None, 0)
             }
             Clock::RealTime => {
                 problem.max_iterations = self.real_time_iterations;
-                Some(std::time::Duration::from_secs_f64(self.budget_ms * 1e-3))
+                (Some(std::time::Duration::from_secs_f64(self.budget_ms * 1e-3)), (self.real_time_lead_ms / self.knot_ms).round() as usize)
             }
         };
-        Ok(planner::MpcSettings { problem, budget, settle_start: self.settle_start })
+        Ok(planner::MpcSettings { problem, budget, settle_start: self.settle_start, lead_knots })
     }
 
     /// Lock-step: whether an estimate at robot time `t_ns` starts a solve.

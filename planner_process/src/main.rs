@@ -200,7 +200,10 @@ fn run(prefix: &str, cfg: &PlannerConfig, clock: Clock, settings: planner::MpcSe
             }
         }
         // 3. Start the next solve.
-        if busy.is_none() && !admission.held() {
+        // With a lead, a solve starts only from an estimate at or after the last plan's start
+        // (before it the robot follows the previous plan, which the prediction cannot roll out).
+        let lead_wait = |j: &Job| settings.lead_knots > 0 && c.finals > 0 && j.t0_robot_ns < c.last_final_robot_ns;
+        if busy.is_none() && !admission.held() && !pending.as_ref().is_some_and(lead_wait) {
             if let Some(job) = pending.take() {
                 if w.jobs.try_send(job).is_ok() {
                     busy = Some(job);

@@ -93,6 +93,21 @@ struct Shared {
     next_id: u64,
     intermediates: u32,
     skipped: u32,
+    /// The lead, ns, and the robot time (s) of the job being solved: an iterate whose knot 0 is
+    /// after the job's time was planned from the predicted state (`MpcSettings::lead_knots`).
+    lead_ns: u64,
+    job_t0_s: f64,
+}
+
+impl Shared {
+    /// Robot time of knot 0 of an iterate whose own clock starts at `t0_s`.
+    fn knot0_ns(&self, t0_s: f64) -> u64 {
+        if t0_s > self.job_t0_s + 1e-6 {
+            self.meta.t0_robot_ns + self.lead_ns
+        } else {
+            self.meta.t0_robot_ns
+        }
+    }
 }
 
 impl Shared {
@@ -156,6 +171,7 @@ pub fn spawn(
         free_tx.send(Trajectory::new_boxed()).expect("the channel holds the pool");
     }
     let integrator = mpc.problem.solver.settings.integrator;
+    let lead_ns = (settings.lead_knots as f64 * settings.problem.dt * 1e9).round() as u64;
     let packer = PlanPacker::new(a1, integrator, settings.problem.horizon, mpc.problem.solver.settings.max_segments);
     let meta = PlanMeta {
         trajectory_id: 0,
@@ -177,6 +193,8 @@ pub fn spawn(
         next_id: 0,
         intermediates: 0,
         skipped: 0,
+        lead_ns,
+        job_t0_s: 0.0,
     }));
     let hook = Arc::clone(&shared);
     mpc.problem.solver.set_iterate_callback(Some(Box::new(move |it: &ImprovedIterate<'_, StanceSet, NX, NDX, NUM_MOTORS>| {
@@ -191,6 +209,7 @@ pub fn spawn(
         let id = s.take_id();
         let meta = PlanMeta {
             trajectory_id: id,
+            t0_robot_ns: s.knot0_ns(it.trajectory.t0),
             iteration: it.iteration as u32,
             final_plan: false,
             converged: false,
@@ -255,6 +274,7 @@ fn solve_one(mpc: &mut Mpc, shared: &Arc<Mutex<Shared>>, job: &Job) -> SolveSumm
         };
         s.intermediates = 0;
         s.skipped = 0;
+        s.job_t0_s = job.t0_robot_ns as f64 * 1e-9;
     }
     let (warm_before, _) = mpc.starts();
     let report = mpc.solve(job.t0_robot_ns as f64 * 1e-9, &job.x, job.mode);
@@ -292,6 +312,7 @@ fn solve_one(mpc: &mut Mpc, shared: &Arc<Mutex<Shared>>, job: &Job) -> SolveSumm
     let now = msgs::monotonic_ns();
     let meta = PlanMeta {
         trajectory_id: id,
+        t0_robot_ns: s.knot0_ns(mpc.problem.solver.trajectory().t0),
         iteration: report.iterations as u32,
         converged: report.status == SolveStatus::Converged,
         final_plan: true,

@@ -17,7 +17,7 @@ fn a_solve_follows_the_gait_at_its_own_time() {
     let gait = trot();
     let pool = Arc::new(rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap());
     let problem = ProblemSettings { max_iterations: 2, ..ProblemSettings::default() };
-    let mut mpc = Mpc::gait(&a1, MpcSettings { problem, budget: None, settle_start: true }, &gait, Some(pool)).unwrap();
+    let mut mpc = Mpc::gait(&a1, MpcSettings { problem, budget: None, settle_start: true, lead_knots: 0 }, &gait, Some(pool)).unwrap();
     let state = |k: usize| planner::gait::knot_state(&a1, &gait.knots[k]);
     let mode = |k: usize| StanceSet::from_mask(u32::from(gait.knots[k].mask));
     // The gait clock starts here, at robot time 3 s.

@@ -29,7 +29,7 @@ fn a_solved_plan_with_contact_changes_round_trips_through_the_message() {
     let a1 = A1::a1().unwrap();
     let problem = ProblemSettings { horizon: 30, max_iterations: 2, ..ProblemSettings::default() };
     let pool = Arc::new(rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap());
-    let mut mpc = Mpc::new(&a1, MpcSettings { problem, budget: None, settle_start: true }, Some(pool)).unwrap();
+    let mut mpc = Mpc::new(&a1, MpcSettings { problem, budget: None, settle_start: true, lead_knots: 0 }, Some(pool)).unwrap();
     // Intermediate iterates are packed in the callback, as the process does.
     let integ = mpc.problem.solver.settings.integrator;
     let segs = mpc.problem.solver.settings.max_segments;

@@ -13,10 +13,12 @@
 //! The `tracker` process wraps these with its liveness rules (see its `--help`).
 
 pub mod chart;
+pub mod handover;
 pub mod law;
 pub mod split;
 pub mod stand;
 pub mod sway;
 
+pub use handover::Handover;
 pub use law::{Following, LawOutput, TrackingLaw};
 pub use stand::{StandConfig, StandPlanner, StandReference};

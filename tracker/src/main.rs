@@ -183,7 +183,9 @@ fn run(prefix: &str, cfg: &TrackerConfig, poll: bool, ground_truth: bool) -> Res
     let mut stats_pub = bus.publisher::<LoopStats>()?;
 
     let est_timeout = Duration::from_secs_f64(pc.estimator_timeout_ms * 1e-3);
-    let mut plan: Option<msgs::Received<Trajectory>> = None;
+    // The plan followed, and one that waits for its start (tracker::Handover).
+    let mut plans: tracker::Handover<msgs::Received<Trajectory>> = tracker::Handover::default();
+    let mut incoming: Option<msgs::Received<Trajectory>> = None;
     let mut stand: Option<StandReference> = None;
     let mut mode = Mode::Damping;
     let mut operator = OperatorMode::Track;
@@ -256,7 +258,7 @@ fn run(prefix: &str, cfg: &TrackerConfig, poll: bool, ground_truth: bool) -> Res
         });
         let mut new_plan = false;
         if let Some(Some(p)) = faults.check("receive Trajectory", "keeping the last good plan", newest_plan) {
-            plan = Some(p);
+            incoming = Some(p);
             new_plan = true;
         }
 
@@ -297,6 +299,10 @@ fn run(prefix: &str, cfg: &TrackerConfig, poll: bool, ground_truth: bool) -> Res
             silent_logged = false;
         }
         let e: &EstimatedState = &est;
+        if let Some(p) = incoming.take() {
+            plans.offer(p, e.robot_time_ns);
+        }
+        let plan = plans.at(e.robot_time_ns);
         if !reanswer {
             last_est_wall = Instant::now();
             // Wake lateness: the estimate was published at its stamp; this tick started handling it now.

@@ -300,6 +300,24 @@ where
         Ok(self.iterate(start))
     }
 
+    /// Where the current reference's feedback policy (α = 0, as a warm start rolls it out) takes
+    /// the system from (x0, mode0) after `knot` steps, through the rollout engine: the state a
+    /// real-time MPC expects the robot to reach while it solves, following the plan it has now.
+    /// None when the rollout fails or `knot` is past the horizon. Leaves the solve's buffers
+    /// as a new solve would find them.
+    pub fn predict(&mut self, x0: &State<NX>, mode0: S::Mode, knot: usize) -> Option<(State<NX>, S::Mode)> {
+        if knot > self.horizon() || !x0.iter().all(|v| v.is_finite()) {
+            return None;
+        }
+        self.begin_solve(x0, mode0);
+        self.candidates.clear();
+        self.candidates.push(Candidate::Step(0.0));
+        self.rollout_candidates();
+        let slot = &self.slots[0];
+        let x = slot.buffer.traj.xs[knot];
+        (slot.status.is_ok() && x.iter().all(|v| v.is_finite())).then_some((x, slot.buffer.traj.modes[knot]))
+    }
+
     /// Linearises the current reference and runs one backward pass (μ raised only as far as
     /// needed for positive definiteness), leaving the gains in [`Solver::gains`]. On a
     /// reference that is itself optimal for the cost (an MPC target under its own tracking
