@@ -209,3 +209,31 @@ pub(crate) fn copy_nested<T: Copy>(dst: &mut Vec<Vec<T>>, src: &[Vec<T>]) {
         dst.push(s.clone());
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_shift_moves_the_substep_trace_with_its_knots() {
+        let (n, m) = (4, 3);
+        let mut t: Trajectory<u8, 1, 1> = Trajectory::new(n, 0.0, 0.1, 0, 1);
+        t.reserve_trace(m);
+        for k in 0..=n {
+            t.xs[k] = State::<1>::new(k as f64);
+        }
+        for i in 0..n * m {
+            // Substep j of knot k starts at k + j/10; its first substep is the knot's state.
+            t.trace.xs[i] = State::<1>::new((i / m) as f64 + (i % m) as f64 / 10.0);
+            t.trace.us[i] = Input::<1>::new(i as f64);
+        }
+        t.shift(1);
+        // Knot 0 is the old knot 1, and so is its trace: a policy at knot 0 finds it.
+        let (x, u) = t.trace.at(0, 2, &t.xs[0], 0).expect("the shifted knot matches its trace");
+        assert_eq!((x[0], u[0]), (1.2, 5.0));
+        assert_eq!(t.trace.at(2, 1, &t.xs[2], 0).map(|(x, _)| x[0]), Some(3.1));
+        // The freed tail knot holds no trace.
+        assert!(t.trace.at(3, 0, &t.xs[3], 0).is_none());
+        assert!(t.trace.xs[(n - 1) * m..].iter().all(|x| x[0].is_nan()));
+    }
+}
