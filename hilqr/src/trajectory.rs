@@ -168,18 +168,12 @@ impl<M: Copy, const NX: usize, const NU: usize> Trajectory<M, NX, NU> {
             self.us[j] = u_last;
             self.events[j].clear();
         }
-        // The substep trace moves with its knots, so that a policy following the shifted
-        // trajectory still compares against the substeps it was rolled out with (its α = 0 from
-        // the trajectory's own state reproduces it); the freed tail matches no state (NaN).
-        let m = self.trace.substeps;
-        if m > 0 && self.trace.xs.len() == n * m {
-            self.trace.xs.rotate_left(k * m);
-            self.trace.modes.rotate_left(k * m);
-            self.trace.us.rotate_left(k * m);
-            for x in &mut self.trace.xs[(n - k) * m..] {
-                x.fill(f64::NAN);
-            }
-        }
+        // The substep trace is not shifted: a policy that follows the shifted trajectory (a warm
+        // start's α = 0, a lead's prediction) finds no trace entry starting at its knots' states
+        // and falls back to the knot data, interpolated as the tracker follows a published plan,
+        // rather than replaying the solver's own substeps. Shifting the trace too (ff1c67d) made
+        // that rollout reproduce the old plan exactly, and HiLQR MPC's lock-step Table II went
+        // from 15 to 12 of 16 (planner/README.md, "Warm starts").
         self.t0 += k as f64 * self.dt;
         self.recount_transitions();
         self.cost = f64::INFINITY;
@@ -215,7 +209,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn a_shift_moves_the_substep_trace_with_its_knots() {
+    fn a_shift_leaves_no_substep_of_the_trace_to_replay() {
         let (n, m) = (4, 3);
         let mut t: Trajectory<u8, 1, 1> = Trajectory::new(n, 0.0, 0.1, 0, 1);
         t.reserve_trace(m);
@@ -223,17 +217,17 @@ mod tests {
             t.xs[k] = State::<1>::new(k as f64);
         }
         for i in 0..n * m {
-            // Substep j of knot k starts at k + j/10; its first substep is the knot's state.
             t.trace.xs[i] = State::<1>::new((i / m) as f64 + (i % m) as f64 / 10.0);
-            t.trace.us[i] = Input::<1>::new(i as f64);
         }
+        assert!(t.trace.at(1, 2, &t.xs[1], 0).is_some(), "before the shift the trace matches its knots");
         t.shift(1);
-        // Knot 0 is the old knot 1, and so is its trace: a policy at knot 0 finds it.
-        let (x, u) = t.trace.at(0, 2, &t.xs[0], 0).expect("the shifted knot matches its trace");
-        assert_eq!((x[0], u[0]), (1.2, 5.0));
-        assert_eq!(t.trace.at(2, 1, &t.xs[2], 0).map(|(x, _)| x[0]), Some(3.1));
-        // The freed tail knot holds no trace.
-        assert!(t.trace.at(3, 0, &t.xs[3], 0).is_none());
-        assert!(t.trace.xs[(n - 1) * m..].iter().all(|x| x[0].is_nan()));
+        // The knots moved and the trace did not: no knot's state starts its old trace entry (a
+        // knot state that repeated exactly, as on a perfectly still stand, would still match
+        // one, whose substeps are then that same still state).
+        for k in 0..n {
+            for j in 0..m {
+                assert!(t.trace.at(k, j, &t.xs[k], 0).is_none(), "knot {k}, substep {j}");
+            }
+        }
     }
 }
