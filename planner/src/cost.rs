@@ -21,6 +21,7 @@
 //!   not depend on the reference point); the stance model's force null space is otherwise only
 //!   regularised by R (planner.md R2).
 
+use crate::grasp::{Forces, InternalForces};
 use crate::step::knot_forces;
 use crate::system::{A1Data, A1};
 use dynamics::chart::State;
@@ -210,11 +211,8 @@ impl A1Cost {
             .flat_map(|leg| force_residuals(&self.weights, &forces[3 * leg..3 * leg + 3]))
             .map(|(r, _, w)| w * r * r)
             .sum();
-        let internal = match self.internal_projector(mode, x) {
-            Some(p) => {
-                let f = nalgebra::SVector::<f64, 12>::from_column_slice(&forces[..12]);
-                self.weights.internal_force_weight * f.dot(&(p * f))
-            }
+        let internal = match self.internal_forces(mode, x) {
+            Some(p) => self.weights.internal_force_weight * p.norm_squared(&Forces::from_column_slice(&forces[..12])),
             None => 0.0,
         };
         contact + internal
@@ -230,9 +228,10 @@ impl A1Cost {
         }
     }
 
-    /// P = I − G⁺G over the 12 force entries of the stance feet of `mode` at x (swing rows and
-    /// columns zero), or None when the internal-force term is off or fewer than two feet stand.
-    fn internal_projector(&self, mode: StanceSet, x: &State) -> Option<SMatrix<f64, 12, 12>> {
+    /// The internal-force projector P = I − G⁺G of the stance feet of `mode` at x
+    /// ([`crate::grasp`]), or None when the internal-force term is off or fewer than two feet
+    /// stand.
+    fn internal_forces(&self, mode: StanceSet, x: &State) -> Option<InternalForces> {
         if self.weights.internal_force_weight == 0.0 || mode.len() < 2 {
             return None;
         }
@@ -243,20 +242,7 @@ impl A1Cost {
             let p = dynamics::foot_positions(self.tracking.system.model(), dd, q).ok()?;
             [p[0], p[1], p[2], p[3]]
         };
-        let base = nalgebra::Vector3::new(x[0], x[1], x[2]);
-        let mut g = SMatrix::<f64, 6, 12>::zeros();
-        for leg in (0..NUM_LEGS).filter(|&l| mode.contains(l)) {
-            g.fixed_view_mut::<3, 3>(0, 3 * leg).fill_with_identity();
-            let r = feet[leg] - base;
-            g.fixed_view_mut::<3, 3>(3, 3 * leg).copy_from(&r.cross_matrix());
-        }
-        let g_pinv = g.pseudo_inverse(1e-9).ok()?;
-        let mut p = SMatrix::<f64, 12, 12>::identity() - g_pinv * g;
-        for leg in (0..NUM_LEGS).filter(|&l| !mode.contains(l)) {
-            p.fixed_rows_mut::<3>(3 * leg).fill(0.0);
-            p.fixed_columns_mut::<3>(3 * leg).fill(0.0);
-        }
-        Some(p)
+        InternalForces::new(mode, &feet, &nalgebra::Vector3::new(x[0], x[1], x[2]))
     }
 
     /// Whether any stance-force term is active for a knot in `mode` with `forces`.
@@ -275,7 +261,8 @@ impl A1Cost {
         let (mut jx, mut ju) = (SMatrix::<f64, 12, NDX>::zeros(), SMatrix::<f64, 12, NUM_MOTORS>::zeros());
         let ok = {
             let mut data = self.force_data.lock().unwrap_or_else(|e| e.into_inner());
-            knot_forces(self.tracking.system.model(), self.tracking.system.settings.foot_contact(), &mut data, mode, x, u, self.dt, Some((&mut jx, &mut ju))).is_ok()
+            knot_forces(self.tracking.system.model(), self.tracking.system.settings.foot_contact(), &mut data, mode, x, u, self.dt, Some((&mut jx, &mut ju)))
+                .is_ok()
         };
         (ok && jx.iter().chain(ju.iter()).all(|v| v.is_finite())).then_some(ForceJacobian { x: *x, u: *u, jx, ju })
     }
@@ -302,11 +289,10 @@ impl A1Cost {
                 out.lux += grad_u * grad_x.transpose() * (2.0 * w);
             }
         }
-        if let Some(p) = self.internal_projector(mode, x) {
+        if let Some(p) = self.internal_forces(mode, x).map(|i| i.projector()) {
             // w‖P f‖²: gradient 2w Jᵀ P f, Gauss-Newton Hessian 2w Jᵀ P J (P symmetric, idempotent).
             let w = self.weights.internal_force_weight;
-            let f = nalgebra::SVector::<f64, 12>::from_column_slice(&forces[..12]);
-            let pf = p * f;
+            let pf = p * Forces::from_column_slice(&forces[..12]);
             out.lx += jx.transpose() * pf * (2.0 * w);
             out.lu += ju.transpose() * pf * (2.0 * w);
             let (pjx, pju) = (p * jx, p * ju);
@@ -469,7 +455,7 @@ mod tests {
         let stand = Stand::new(&a1, &robot::STAND_POSE).unwrap();
         let reference = Arc::new(stand.reference(&a1, 10, 0.01).unwrap());
         let cost = A1Cost::new(&a1, reference, 10, A1Weights::default(), true);
-        let p = cost.internal_projector(StanceSet::ALL4, &stand.x).unwrap();
+        let p = cost.internal_forces(StanceSet::ALL4, &stand.x).unwrap().projector();
         // FR and FL pulled towards each other along the line joining them: no net wrench.
         let mut data = hilqr::HybridSystem::create_data(&a1);
         data.load(&stand.x, &Torques::zeros());
@@ -491,6 +477,6 @@ mod tests {
             support[3 * leg + 2] = 30.0;
         }
         assert!((p * support).norm() < 0.1 * support.norm(), "support is mostly wrench: {}", (p * support).norm());
-        assert!(cost.internal_projector(StanceSet(0b0001), &stand.x).is_none(), "one foot has no internal forces");
+        assert!(cost.internal_forces(StanceSet(0b0001), &stand.x).is_none(), "one foot has no internal forces");
     }
 }

@@ -14,6 +14,7 @@
 
 pub mod cost;
 pub mod gait;
+pub mod grasp;
 pub mod mpc;
 pub mod prediction;
 pub mod problem;
