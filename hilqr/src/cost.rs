@@ -103,6 +103,12 @@ pub trait Cost<M, const NX: usize, const NDX: usize, const NU: usize> {
     /// candidate of the next line search are then scored with the same weights, so the
     /// acceptance test stays meaningful. Default: nothing.
     fn observe_iterate(&mut self, _iterate: &RolloutBuffer<M, NX, NU>) {}
+    /// [`Cost::observe_iterate`] given the solver's thread pool (the solver calls this one), for
+    /// a cost whose update is per-knot work worth spreading over the pool's threads; the result
+    /// must not depend on the thread count. Default: `observe_iterate`.
+    fn observe_iterate_on(&mut self, iterate: &RolloutBuffer<M, NX, NU>, _pool: Option<&rayon::ThreadPool>) {
+        self.observe_iterate(iterate)
+    }
     /// Whether any transition cost is present (lets the solver skip that work).
     fn has_transition_cost(&self) -> bool {
         false

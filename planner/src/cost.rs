@@ -31,7 +31,7 @@ use hilqr::mpc::{HybridReference, TrackingCost, TrackingWeights};
 use hilqr::rollout::RolloutBuffer;
 use nalgebra::SMatrix;
 use robot::{NDX, NUM_LEGS, NUM_MOTORS, NX};
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, Mutex, MutexGuard, TryLockError};
 
 type Torques = nalgebra::SVector<f64, NUM_MOTORS>;
 
@@ -39,6 +39,9 @@ type Torques = nalgebra::SVector<f64, NUM_MOTORS>;
 /// compares with that transition's extension: a timing error of a touchdown is a few knots;
 /// beyond that the target knot itself is the better comparison.
 pub const MAX_EXTENSION_S: f64 = 0.1;
+
+/// Scratch data the cost keeps for concurrent use (≥ the planner's threads; more only waits).
+const FORCE_SCRATCH: usize = 4;
 
 /// Weights of the A1 objective, in the tangent layout [base position (base frame), base
 /// rotation, joints, base linear velocity (base frame), base angular velocity, joint rates].
@@ -141,9 +144,10 @@ pub struct A1Cost {
     pub weights: A1Weights,
     /// Leg (SDK) of each model joint.
     leg_of_joint: [usize; NUM_MOTORS],
-    /// Scratch for the force Jacobians (the cost is expanded on one thread; the lock is never
-    /// contended).
-    force_data: Mutex<A1Data>,
+    /// Scratch for the foot kinematics and force Jacobians: one per thread that may score or
+    /// expand at once (line-search rollouts score in parallel; `observe_iterate_on` spreads the
+    /// force Jacobians over the pool), taken by [`A1Cost::scratch`].
+    force_data: Vec<Mutex<A1Data>>,
     /// Knot interval, s.
     dt: f64,
     /// Per horizon knot, the force Jacobians at the iterate's (x_k, u_k) where a force term is
@@ -198,7 +202,14 @@ impl A1Cost {
         };
         let leg_of_joint = std::array::from_fn(|jm| (0..NUM_MOTORS).find(|&m| a1.chart().v_index(m) == 6 + jm).map_or(0, |m| m / 3));
         let dt = tracking.reference.trajectory().dt;
-        Self { tracking, weights, leg_of_joint, force_data: Mutex::new(hilqr::HybridSystem::create_data(a1)), dt, force_jacobians: vec![None; horizon] }
+        Self {
+            tracking,
+            weights,
+            leg_of_joint,
+            force_data: (0..FORCE_SCRATCH).map(|_| Mutex::new(hilqr::HybridSystem::create_data(a1))).collect(),
+            dt,
+            force_jacobians: vec![None; horizon],
+        }
     }
 
     /// The stance-force penalty of a knot at x in `mode` with mean forces `forces` (12, world).
@@ -236,7 +247,7 @@ impl A1Cost {
             return None;
         }
         let feet = {
-            let mut data = self.force_data.lock().unwrap_or_else(|e| e.into_inner());
+            let mut data = self.scratch(0);
             data.load(x, &Torques::zeros());
             let (q, _, _, dd, _) = data.parts_with_scratch();
             let p = dynamics::foot_positions(self.tracking.system.model(), dd, q).ok()?;
@@ -256,11 +267,40 @@ impl A1Cost {
                     }))
     }
 
+    /// A free scratch, trying `first` first; waits for `first` when all are taken. Every use
+    /// overwrites what it reads, so which one a caller gets cannot change a result.
+    fn scratch(&self, first: usize) -> MutexGuard<'_, A1Data> {
+        let n = self.force_data.len();
+        (0..n)
+            .find_map(|i| match self.force_data[(first + i) % n].try_lock() {
+                Ok(g) => Some(g),
+                Err(TryLockError::Poisoned(e)) => Some(e.into_inner()),
+                Err(TryLockError::WouldBlock) => None,
+            })
+            .unwrap_or_else(|| self.force_data[first % n].lock().unwrap_or_else(|e| e.into_inner()))
+    }
+
+    /// The force Jacobians of knots `from..from + out.len()` of `iterate` where a force term is
+    /// active, with scratch `scratch`.
+    fn force_jacobians_of(&self, iterate: &RolloutBuffer<StanceSet, NX, NUM_MOTORS>, from: usize, scratch: usize, out: &mut [Option<ForceJacobian>]) {
+        let t = &iterate.traj;
+        for (j, slot) in out.iter_mut().enumerate() {
+            let k = from + j;
+            let f = iterate.contact_force(k);
+            *slot = if self.force_terms_active(t.modes[k], f) { self.force_jacobian_with(scratch, t.modes[k], &t.xs[k], &t.us[k]) } else { None };
+        }
+    }
+
     /// The force Jacobians of the projected step at (x, u) in `mode` (None on a model error).
     fn force_jacobian(&self, mode: StanceSet, x: &State, u: &Torques) -> Option<ForceJacobian> {
+        self.force_jacobian_with(0, mode, x, u)
+    }
+
+    /// [`A1Cost::force_jacobian`] with scratch `scratch` (or the next free one).
+    fn force_jacobian_with(&self, scratch: usize, mode: StanceSet, x: &State, u: &Torques) -> Option<ForceJacobian> {
         let (mut jx, mut ju) = (SMatrix::<f64, 12, NDX>::zeros(), SMatrix::<f64, 12, NUM_MOTORS>::zeros());
         let ok = {
-            let mut data = self.force_data.lock().unwrap_or_else(|e| e.into_inner());
+            let mut data = self.scratch(scratch);
             knot_forces(self.tracking.system.model(), self.tracking.system.settings.foot_contact(), &mut data, mode, x, u, self.dt, Some((&mut jx, &mut ju)))
                 .is_ok()
         };
@@ -381,14 +421,27 @@ impl Cost<StanceSet, NX, NDX, NUM_MOTORS> for A1Cost {
         self.tracking.terms_are_nonnegative() && [w.barrier_weight, w.normal_force_weight, w.friction_weight, w.internal_force_weight].iter().all(|&v| v >= 0.0)
     }
     fn observe_iterate(&mut self, iterate: &RolloutBuffer<StanceSet, NX, NUM_MOTORS>) {
+        self.observe_iterate_on(iterate, None)
+    }
+    fn observe_iterate_on(&mut self, iterate: &RolloutBuffer<StanceSet, NX, NUM_MOTORS>, pool: Option<&rayon::ThreadPool>) {
         if iterate.forces_per_knot < 3 * NUM_LEGS {
             return;
         }
-        let t = &iterate.traj;
-        for k in 0..iterate.horizon().min(self.force_jacobians.len()) {
-            let f = iterate.contact_force(k);
-            self.force_jacobians[k] = if self.force_terms_active(t.modes[k], f) { self.force_jacobian(t.modes[k], &t.xs[k], &t.us[k]) } else { None };
+        // Knots in contiguous chunks, one scratch per chunk: each knot's Jacobians depend on its
+        // own (x, u, mode) alone, so the thread count changes no bit.
+        let n = iterate.horizon().min(self.force_jacobians.len());
+        let mut jacobians = std::mem::take(&mut self.force_jacobians);
+        let workers = pool.map_or(1, |p| p.current_num_threads()).clamp(1, self.force_data.len());
+        match pool {
+            Some(pool) if workers >= 2 && n >= 2 => {
+                use rayon::prelude::*;
+                let chunk = n.div_ceil(workers);
+                let this = &*self;
+                pool.install(|| jacobians[..n].par_chunks_mut(chunk).enumerate().for_each(|(c, out)| this.force_jacobians_of(iterate, c * chunk, c, out)));
+            }
+            _ => self.force_jacobians_of(iterate, 0, 0, &mut jacobians[..n]),
         }
+        self.force_jacobians = jacobians;
         if !self.weights.grf_weighted_r {
             return;
         }

@@ -466,7 +466,7 @@ where
 
     /// Lets the cost see the new iterate, then rescores it under the cost's current weights.
     fn adopt_iterate(&mut self) {
-        self.cost.observe_iterate(&self.reference);
+        self.cost.observe_iterate_on(&self.reference, self.pool.as_deref());
         rollout_cost(&self.cost, &mut self.reference);
     }
 
