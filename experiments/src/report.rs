@@ -186,7 +186,7 @@ pub fn write_report(dirs: &[SweepDir], notes: Option<&str>, out: &Path) -> Resul
                     md += &format_table3(&table3_cells(&group, &Controller::ALL, planned));
                     let r0 = group[0];
                     md += &format!(
-                        "\nAll torque commands blocked (zero torque, no PD) for {} ms at {} s robot time (the trot starts at 0.5 s). Walks on = upright at the end and forward speed over the last half of the run > {} m/s; a tilt over the fall limit (0.8 rad) at any time is Uncontrolled.\n\n",
+                        "\nAll torque commands blocked (zero torque, no PD) for {} ms at {} s robot time (the trot starts at 0.5 s). Walks on = upright at the end and forward speed over the last half of the run > {} m/s; a tilt over the fall limit (0.8 rad) at any time is Uncontrolled. A trunk below the fall height (0.15 m) without a body contact does not decide the class (the paper's criterion is the body hitting the ground); such successes are counted in the table's last-but-one column.\n\n",
                         r0.spec.block_ms.unwrap_or_default(),
                         r0.spec.block_at_s.unwrap_or_default(),
                         crate::tables::WALKS_ON_MPS

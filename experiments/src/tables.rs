@@ -4,10 +4,13 @@
 //! - **Table II** cell (controller × push speed): success = not fallen (`fell`, `robot::fall`),
 //!   success rate over the cell's trials, and the average over all its trials (fallen ones
 //!   included, as the paper's 3.7 m for Instant QP implies) of the max lateral deviation.
-//! - **Table III** classes: **Success** = not fallen, the body never touched the ground, and it
-//!   walks on; **Hit Ground** = the body touched the ground and it walks on; **Uncontrolled** =
-//!   it does not walk on, it toppled (|roll| or |pitch| over the fall limit, 0.8 rad, at any
-//!   time), or it fell without a body contact. *Walks on* = upright at the scenario's end (the
+//! - **Table III** classes, the issue's and the paper's: **Success** = the body never touched the
+//!   ground and it walks on; **Hit Ground** = the body touched the ground and it walks on;
+//!   **Uncontrolled** = it does not walk on, or it toppled (|roll| or |pitch| over the fall limit,
+//!   0.8 rad, at any time). A Success whose trunk went below the fall height (0.15 m) without a
+//!   body contact is counted apart as *crouched* and printed beside the rates: until
+//!   2026-12-25 such a trial was Uncontrolled, a rule of ours that neither the issue nor the
+//!   paper has (every HiLQR MPC trial of the 2026-12-24 sweep was one). *Walks on* = upright at the scenario's end (the
 //!   bridge's `success`) and the bridge's `mean_forward_speed_mps` (over the last half of the
 //!   run, its default window: 5-10 s of a 10 s run, well after a block at 1 s) above half the
 //!   gait's 0.2 m/s. The topple and upright checks are there because a simulator without trunk
@@ -60,11 +63,11 @@ pub fn paper_table2_cell(c: Controller, push_mps: f64) -> Option<(f64, Option<f6
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum BlockClass {
-    /// No fall, no body contact, walks on.
+    /// No body contact, no topple, walks on.
     Success,
     /// Body contact, walks on.
     HitGround,
-    /// Did not walk on (or fell without a body contact).
+    /// Did not walk on, or toppled.
     Uncontrolled,
     /// Walked on, but the bridge did not report body contact.
     Unknown,
@@ -78,13 +81,17 @@ impl BlockClass {
         if !walks_on || toppled {
             return BlockClass::Uncontrolled;
         }
-        let fell = r.fell;
         match r.body_hit_ground {
             None => BlockClass::Unknown,
             Some(true) => BlockClass::HitGround,
-            Some(false) if fell => BlockClass::Uncontrolled,
             Some(false) => BlockClass::Success,
         }
+    }
+
+    /// A Success whose trunk went below the fall height without a body contact (its `fell` is
+    /// then the height rule alone: a topple is Uncontrolled, a contact Hit Ground).
+    pub fn crouched(r: &TrialResult) -> bool {
+        Self::of(r) == BlockClass::Success && r.fell
     }
 }
 
@@ -160,6 +167,8 @@ pub struct Table3Cell {
     pub uncontrolled: usize,
     /// Walked on, body contact not reported.
     pub unknown: usize,
+    /// Of the successes, those whose trunk went below the fall height ([`BlockClass::crouched`]).
+    pub crouched: usize,
     /// The paper's rates (Success, Hit Ground, Uncontrolled).
     pub paper: Option<[f64; 3]>,
 }
@@ -179,6 +188,7 @@ pub fn table3_cells(rows: &[&TrialRow], controllers: &[Controller], planned: usi
                 hit_ground: n(BlockClass::HitGround),
                 uncontrolled: n(BlockClass::Uncontrolled),
                 unknown: n(BlockClass::Unknown),
+                crouched: rows.iter().filter(|r| r.spec.controller == c && BlockClass::crouched(&r.result)).count(),
                 paper: paper_table3(c),
             }
         })
@@ -258,11 +268,12 @@ pub fn format_table2(cells: &[Table2Cell]) -> String {
 /// body contact was not reported.
 pub fn format_table3(cells: &[Table3Cell]) -> String {
     let any_unknown = cells.iter().any(|c| c.unknown > 0);
-    let mut s = String::from("| Controller | Success ours (paper) | Hit Ground ours (paper) | Uncontrolled ours (paper) |");
+    let mut s =
+        String::from("| Controller | Success ours (paper) | Hit Ground ours (paper) | Uncontrolled ours (paper) | of the successes, trunk below 0.15 m |");
     if any_unknown {
         s += " walked on, body contact not reported |";
     }
-    s += " trials |\n|---|---|---|---|";
+    s += " trials |\n|---|---|---|---|---|";
     if any_unknown {
         s += "---|";
     }
@@ -280,6 +291,7 @@ pub fn format_table3(cells: &[Table3Cell]) -> String {
             pct(rate(c.uncontrolled)),
             paper(2)
         );
+        s += &format!(" {} of {} |", c.crouched, c.success);
         if any_unknown {
             s += &format!(" {} |", pct(rate(c.unknown)));
         }
@@ -308,7 +320,11 @@ mod tests {
         assert_eq!(of(false, Some(true), 0.15), BlockClass::HitGround);
         assert_eq!(of(true, Some(true), 0.05), BlockClass::Uncontrolled, "did not walk on");
         assert_eq!(of(false, Some(false), 0.1), BlockClass::Uncontrolled, "half the gait speed is not above half");
-        assert_eq!(of(true, Some(false), 0.2), BlockClass::Uncontrolled, "fell without touching: not a success");
+        // Below the fall height without a body contact, walking on: the paper's Success, counted as crouched.
+        assert_eq!(of(true, Some(false), 0.2), BlockClass::Success, "a crouch is no body contact");
+        assert!(BlockClass::crouched(&TrialResult { fell: true, body_hit_ground: Some(false), mean_forward_speed_mps: 0.2, ..base.clone() }));
+        assert!(!BlockClass::crouched(&TrialResult { fell: false, body_hit_ground: Some(false), mean_forward_speed_mps: 0.2, ..base.clone() }));
+        assert!(!BlockClass::crouched(&TrialResult { fell: true, body_hit_ground: Some(true), mean_forward_speed_mps: 0.2, ..base.clone() }));
         assert_eq!(of(false, Some(false), f64::NAN), BlockClass::Uncontrolled);
         assert_eq!(of(false, None, 0.2), BlockClass::Unknown);
         assert_eq!(of(true, None, 0.2), BlockClass::Unknown);
@@ -361,13 +377,15 @@ mod tests {
         for r in &mut rows[2..] {
             r.result.body_hit_ground = Some(false);
         }
+        // One success crouched below the fall height.
+        rows[4].result.fell = true;
         let refs: Vec<&TrialRow> = rows.iter().collect();
         let cells = table3_cells(&refs, &[Controller::Hilqr, Controller::InstantQp], 5);
         let iqp = &cells[1];
-        assert_eq!((iqp.trials, iqp.success, iqp.hit_ground, iqp.uncontrolled, iqp.unknown), (5, 3, 1, 1, 0));
+        assert_eq!((iqp.trials, iqp.success, iqp.hit_ground, iqp.uncontrolled, iqp.unknown, iqp.crouched), (5, 3, 1, 1, 0, 1));
         let text = format_table3(&cells);
-        assert!(text.contains("| HiLQR MPC | — (100%) | — (0%) | — (0%) | not run |"), "{text}");
-        assert!(text.contains("| Instant QP | 60% (0%) | 20% (40%) | 20% (60%) | 5 trials |"), "{text}");
+        assert!(text.contains("| HiLQR MPC | — (100%) | — (0%) | — (0%) | 0 of 0 | not run |"), "{text}");
+        assert!(text.contains("| Instant QP | 60% (0%) | 20% (40%) | 20% (60%) | 1 of 3 | 5 trials |"), "{text}");
         assert!(!text.contains("not reported"), "{text}");
         // Without the bridge's flag: walked-on trials are unknown, and the table says so.
         for r in &mut rows {
@@ -378,7 +396,7 @@ mod tests {
         assert_eq!((cells[0].success, cells[0].hit_ground, cells[0].uncontrolled, cells[0].unknown), (0, 0, 1, 4));
         let text = format_table3(&cells);
         assert!(
-            text.contains("| Instant QP | 0% (0%) | 0% (40%) | 20% (60%) | 80% | 5 trials |") && text.contains("was not in these runs' summaries"),
+            text.contains("| Instant QP | 0% (0%) | 0% (40%) | 20% (60%) | 0 of 0 | 80% | 5 trials |") && text.contains("was not in these runs' summaries"),
             "{text}"
         );
     }
