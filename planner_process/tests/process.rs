@@ -1,7 +1,8 @@
 //! The planner as a process among real neighbours: the lock-step gate holds the simulation while
 //! the planner solves (and nothing damps meanwhile); a killed planner leaves the robot standing
 //! on the tracker and a restarted one is followed again without restarting anyone else; stale
-//! and invalid estimates stop the plans.
+//! and invalid estimates stop the plans; in real time with a lead, a warm plan starts the lead
+//! after its estimate and an estimate before the last plan's start starts no solve.
 //!
 //! The planner runs a small problem here (20 knots, one iteration per gate, 4 step sizes): these
 //! tests are about the process, not about catching pushes (the main job and `launch`'s test).
@@ -211,5 +212,52 @@ fn stale_and_invalid_estimates_stop_the_plans_until_a_good_one_arrives() {
     eprintln!("bad estimates: {s}");
     assert_eq!(s["skipped_stale"], 1, "{s}");
     assert_eq!(s["rejected_estimates"], 1, "{s}");
+    assert_eq!(s["final_plans"], 3, "{s}");
+}
+
+/// Publishes `e` and returns the robot time of knot 0 of the final plan that answers it (the
+/// first final plan after it), if one comes within `wait`.
+fn final_plan_start(
+    est: &mut msgs::TopicPublisher<EstimatedState>,
+    plans: &mut msgs::TopicSubscriber<Trajectory>,
+    e: &EstimatedState,
+    wait: Duration,
+) -> Option<u64> {
+    est.publish(e).unwrap();
+    let end = Instant::now() + wait;
+    while Instant::now() < end {
+        while let Ok(Some(p)) = plans.receive() {
+            if p.final_plan == 1 {
+                return Some(p.t0_robot_ns);
+            }
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    None
+}
+
+#[test]
+fn with_a_lead_a_warm_plan_starts_ahead_of_its_estimate_and_an_older_estimate_waits() {
+    let _g = serial();
+    let prefix = unique_prefix("pllead");
+    let cfg = temp_file("planner_lead.toml", "horizon = 20\nreal-time-iterations = 1\nstep-sizes = 4\nreal-time-lead-ms = 30\n").display().to_string();
+    let p = ChildGuard::spawn(&workspace_bin("planner"), &["--log-level", "warn", "--prefix", &prefix, "--clock", "real-time", "--config", &cfg]);
+    let bus = Bus::new(&prefix, "pllead_test").unwrap();
+    let mut est = bus.publisher::<EstimatedState>().unwrap();
+    let mut plans = bus.subscriber::<Trajectory>(64).unwrap();
+    std::thread::sleep(Duration::from_millis(1000));
+    let long = Duration::from_secs(60);
+    let ms = 1_000_000;
+    // Cold: nothing to predict with, the plan starts at its state.
+    assert_eq!(final_plan_start(&mut est, &mut plans, &stand_estimate(0), long), Some(0), "a cold plan starts at its estimate");
+    // Warm: planned from the previous plan's prediction 30 ms (3 knots) ahead of the estimate.
+    assert_eq!(final_plan_start(&mut est, &mut plans, &stand_estimate(10), long), Some(40 * ms), "a warm plan leads its estimate");
+    // Before the last plan's start the robot follows that plan: no solve from this estimate.
+    assert_eq!(final_plan_start(&mut est, &mut plans, &stand_estimate(20), Duration::from_millis(1500)), None, "a plan from an estimate before the last start");
+    assert_eq!(final_plan_start(&mut est, &mut plans, &stand_estimate(50), long), Some(80 * ms), "the next estimate after the start leads again");
+    let (code, out) = p.stop(libc::SIGINT, Duration::from_secs(10));
+    assert_eq!(code, Some(0), "{out}");
+    let s = summary_json(&out);
+    eprintln!("lead: {s}");
     assert_eq!(s["final_plans"], 3, "{s}");
 }
