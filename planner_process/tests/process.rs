@@ -172,19 +172,31 @@ fn stand_estimate(t_ms: u64) -> EstimatedState {
     e
 }
 
-/// Publishes `e` and returns the final plan that answers it, if one comes within `wait`.
-fn answer(est: &mut msgs::TopicPublisher<EstimatedState>, plans: &mut msgs::TopicSubscriber<Trajectory>, e: &EstimatedState, wait: Duration) -> Option<u64> {
+/// Publishes `e` and returns (id, knot 0's robot time) of the first final plan after it that
+/// `accept` takes, if one comes within `wait`.
+fn first_final_plan(
+    est: &mut msgs::TopicPublisher<EstimatedState>,
+    plans: &mut msgs::TopicSubscriber<Trajectory>,
+    e: &EstimatedState,
+    wait: Duration,
+    accept: impl Fn(&Trajectory) -> bool,
+) -> Option<(u64, u64)> {
     est.publish(e).unwrap();
     let end = Instant::now() + wait;
     while Instant::now() < end {
         while let Ok(Some(p)) = plans.receive() {
-            if p.final_plan == 1 && p.t0_robot_ns == e.robot_time_ns {
-                return Some(p.trajectory_id);
+            if p.final_plan == 1 && accept(&p) {
+                return Some((p.trajectory_id, p.t0_robot_ns));
             }
         }
         std::thread::sleep(Duration::from_millis(2));
     }
     None
+}
+
+/// Publishes `e` and returns the id of the final plan that answers it (starts at its time).
+fn answer(est: &mut msgs::TopicPublisher<EstimatedState>, plans: &mut msgs::TopicSubscriber<Trajectory>, e: &EstimatedState, wait: Duration) -> Option<u64> {
+    first_final_plan(est, plans, e, wait, |p| p.t0_robot_ns == e.robot_time_ns).map(|(id, _)| id)
 }
 
 #[test]
@@ -215,25 +227,14 @@ fn stale_and_invalid_estimates_stop_the_plans_until_a_good_one_arrives() {
     assert_eq!(s["final_plans"], 3, "{s}");
 }
 
-/// Publishes `e` and returns the robot time of knot 0 of the final plan that answers it (the
-/// first final plan after it), if one comes within `wait`.
+/// Publishes `e` and returns the robot time of knot 0 of the first final plan after it.
 fn final_plan_start(
     est: &mut msgs::TopicPublisher<EstimatedState>,
     plans: &mut msgs::TopicSubscriber<Trajectory>,
     e: &EstimatedState,
     wait: Duration,
 ) -> Option<u64> {
-    est.publish(e).unwrap();
-    let end = Instant::now() + wait;
-    while Instant::now() < end {
-        while let Ok(Some(p)) = plans.receive() {
-            if p.final_plan == 1 {
-                return Some(p.t0_robot_ns);
-            }
-        }
-        std::thread::sleep(Duration::from_millis(2));
-    }
-    None
+    first_final_plan(est, plans, e, wait, |_| true).map(|(_, t0)| t0)
 }
 
 #[test]
