@@ -28,6 +28,11 @@ pub struct BridgeConfig {
     /// Lock-step: the liveness watchdog fires after this long without a valid LowCmd (wall
     /// clock), ms; the simulation then advances in real time with damping. Default 200.
     pub liveness_timeout_ms: f64,
+    /// Lock-step: how long the bridge waits for the first valid LowCmd (the stack's start-up),
+    /// ms, before the liveness watchdog takes over. Default 30000: a stack that starts slowly on
+    /// a loaded machine must not get extra damped ticks (with the 200 ms liveness it did: 2-3
+    /// instead of 1 in lock-step sweeps beside other work, and a different run).
+    pub startup_timeout_ms: f64,
     /// Damping gain of every joint when commands stop (τ = −kd·dq), N·m·s/rad. Default 3.
     /// The A1's damping mode has no published gain: a modelling choice.
     pub damping_kd: f64,
@@ -57,6 +62,7 @@ impl Default for BridgeConfig {
             clock: ClockMode::RealTime,
             command_timeout_ms: 50.0,
             liveness_timeout_ms: 200.0,
+            startup_timeout_ms: 30000.0,
             damping_kd: 3.0,
             stats_period_ms: 1000.0,
             scenario: None,
@@ -93,6 +99,7 @@ impl BridgeConfig {
         for (key, v) in [
             ("command-timeout-ms", self.command_timeout_ms),
             ("liveness-timeout-ms", self.liveness_timeout_ms),
+            ("startup-timeout-ms", self.startup_timeout_ms),
             ("stats-period-ms", self.stats_period_ms),
             ("gate-ms", self.gate_ms),
             ("gate-timeout-ms", self.gate_timeout_ms),

@@ -11,10 +11,10 @@
 //!   valid LowCmd arrived for `command-timeout-ms` (like the A1's boards).
 //! - **Lock-step**: after publishing tick k the bridge waits for a valid LowCmd whose
 //!   `robot_time_ns` answers it. A wall-clock liveness watchdog (`liveness-timeout-ms` since the
-//!   last valid LowCmd, or, before the first, since the bridge began waiting for it) fires if the
-//!   controller falls silent: the simulation then advances in real time with damping until valid
-//!   commands return. Only the first tick, which no controller can answer, is always damped, so
-//!   a run does not depend on how fast its controller starts.
+//!   last valid LowCmd, or, before the first, `startup-timeout-ms` since the bridge began waiting
+//!   for it) fires if the controller falls silent: the simulation then advances in real time with
+//!   damping until valid commands return. Only the first tick, which no controller can answer, is
+//!   always damped, so a run does not depend on how fast its controller starts.
 
 use std::time::{Duration, Instant};
 
@@ -80,6 +80,7 @@ pub fn run(bus: &Bus, config: &BridgeConfig, bridge: &mut Bridge) -> Result<RunS
     let period = Duration::from_secs_f64(1.0 / config.rate_hz);
     let mut pacer = Pacer::new(period.as_nanos() as u64, MAX_BURST);
     let liveness = Duration::from_secs_f64(config.liveness_timeout_ms * 1e-3);
+    let startup = Duration::from_secs_f64(config.startup_timeout_ms * 1e-3);
     let command_timeout = Duration::from_secs_f64(config.command_timeout_ms * 1e-3);
     let mut paced = false;
     let mut first_wait: Option<Instant> = None;
@@ -129,7 +130,7 @@ pub fn run(bus: &Bus, config: &BridgeConfig, bridge: &mut Bridge) -> Result<RunS
                     // start-up: a controller still setting up would otherwise get a load-dependent
                     // number of damped ticks, and a lock-step run would depend on the machine.
                     let stale = if seen && bridge.last_answered_ns().is_none() {
-                        now.saturating_duration_since(*first_wait.get_or_insert(now)) > liveness
+                        now.saturating_duration_since(*first_wait.get_or_insert(now)) > startup
                     } else {
                         bridge.commands_stale(now, liveness)
                     };

@@ -183,15 +183,17 @@ fn lock_step_bridge_waits_for_answers_then_its_watchdog_damps() {
 }
 
 /// A lock-step run must not depend on how fast its controller starts: before the first answer
-/// the bridge waits (up to the liveness timeout), so a commander that takes 300 ms to answer its
-/// first state costs no damped tick beyond the first, which no controller can answer. (Before
+/// the bridge waits (up to `startup-timeout-ms`, not the shorter liveness timeout), so a
+/// commander that takes 300 ms to answer its first state costs no damped tick beyond the first,
+/// which no controller can answer. (Before
 /// this rule the bridge advanced damped in real time until the first command, and a loaded
 /// machine gave the same scenario a different start: seen on the hilqr_walk stack, 2 against 4
 /// damped ticks, and one 1.5 m/s push trial that fell in one run and not in the other.)
 #[test]
 fn lock_step_bridge_waits_for_a_slow_starting_controller_without_damping() {
     let prefix = format!("hqt_simbr_late_{}", std::process::id());
-    let cfg = config_file(&prefix, "clock = \"lock-step\"\nliveness-timeout-ms = 2000.0\nstats-period-ms = 200.0\n");
+    // The liveness timeout (100 ms) is shorter than the commander's start (300 ms).
+    let cfg = config_file(&prefix, "clock = \"lock-step\"\nliveness-timeout-ms = 100.0\nstats-period-ms = 200.0\n");
     let mut obs = Observer::new(&prefix);
     let commander = spawn(env!("CARGO_BIN_EXE_sim_commander"), &prefix, &["--first-answer-delay-ms", "300"]);
     std::thread::sleep(Duration::from_millis(300));
@@ -203,4 +205,21 @@ fn lock_step_bridge_waits_for_a_slow_starting_controller_without_damping() {
     let damped: Vec<u64> = obs.seen.iter().filter(|s| s.damping).map(|s| s.robot_ns).collect();
     assert!(damped.iter().all(|&t| t <= 1_000_000), "damped ticks at robot times (ns) {damped:?}");
     assert!(summary.contains("\"damping_ticks\":1,"), "{summary}");
+}
+
+/// The start-up wait is bounded: with no controller at all, a lock-step bridge advances damped
+/// in real time once `startup-timeout-ms` has passed, as the liveness watchdog does later on.
+#[test]
+fn lock_step_bridge_without_a_controller_damps_after_the_startup_timeout() {
+    let prefix = format!("hqt_simbr_nocmd_{}", std::process::id());
+    let cfg = config_file(&prefix, "clock = \"lock-step\"\nstartup-timeout-ms = 300.0\nstats-period-ms = 200.0\n");
+    let mut obs = Observer::new(&prefix);
+    let start = std::time::Instant::now();
+    let bridge = spawn(env!("CARGO_BIN_EXE_sim_bridge"), &prefix, &["--config", cfg.to_str().unwrap()]);
+    assert!(obs.until(Duration::from_secs(10), |o| o.seen.len() > 100), "the bridge advanced without a controller");
+    assert!(start.elapsed() >= Duration::from_millis(300), "advanced before the start-up timeout");
+    let summary = stop(bridge);
+    let _ = std::fs::remove_dir_all(cfg.parent().unwrap());
+    assert!(obs.seen.iter().all(|s| s.damping), "every tick without a controller is damped");
+    assert!(summary.contains("HILQR_SUMMARY"), "{summary}");
 }
