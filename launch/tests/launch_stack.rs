@@ -41,15 +41,16 @@ fn the_default_stack_stands_takes_the_push_and_reports_the_referees_summary() {
     assert_eq!(s["scenario_success"], true, "{s}");
     // The main job: HiLQR MPC plans the recovery from a 1.0 m/s push that the stand LQR alone
     // does not survive (`--no-planner` falls). Lock-step is deterministic (dev and release
-    // agree): 0.096 m deviation, 0.012 m final offset, 0.034 m foot slip, 14 contact changes
-    // (release, 6512aed, 2026-12-24: the planner's model lets stance feet slide; with sticking
-    // feet 0.094, 0.004, 0.021 m). Bounds about 40 % above those (the final offset at the
-    // issue's 2 cm goal), and lower bounds that say the push was felt and the feet moved.
+    // agree): 0.094 m deviation, 0.002 m final offset, 0.024 m foot slip, 14 contact changes
+    // (release, 2026-12-25, the stand stack's sticking feet of planner_process/config/stand.toml;
+    // with the sliding feet of the walking stack 0.099, 0.010, 0.045 m). Bounds about 40 %
+    // above those (the final offset at the 2 cm goal), and lower bounds that say the
+    // push was felt and the feet moved.
     let dev = s["max_lateral_dev_m"].as_f64().expect("max_lateral_dev_m");
     assert!((0.05..=0.13).contains(&dev), "lateral deviation {dev} m: the push must be felt and rejected\n{s}");
     assert_eq!(s["summaries"]["recorder"]["messages_by_topic"]["scenario_event"], 3, "start, push, end\n{s}");
     assert!(s["final_offset_m"].as_f64().expect("final_offset_m") < 0.02, "{s}");
-    assert!(s["max_foot_slip_m"].as_f64().expect("max_foot_slip_m") < 0.048, "{s}");
+    assert!(s["max_foot_slip_m"].as_f64().expect("max_foot_slip_m") < 0.033, "{s}");
     assert!(s["contact_changes"].as_u64().expect("contact_changes") > 0, "{s}");
     // The planner planned every knot, and the gate never gave up on it.
     assert_eq!(s["planner"], true, "{s}");
