@@ -99,6 +99,14 @@ pub struct TrialOptions {
     pub sets: Vec<String>,
 }
 
+impl TrialOptions {
+    /// A sweep's options with nothing varied: lock-step, the scenario's friction and mass, no
+    /// delay, the base scenario's length, the stand pose, no settings overridden.
+    pub fn lock_step() -> Self {
+        Self { clock: "lock-step".into(), friction: None, mass_scale: None, delay_ms: 0.0, duration_s: None, joint_perturbation_rad: 0.0, sets: Vec::new() }
+    }
+}
+
 /// One trial.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TrialSpec {
@@ -346,15 +354,7 @@ pub(crate) mod tests {
     use super::*;
 
     pub(crate) fn options() -> TrialOptions {
-        TrialOptions {
-            clock: "lock-step".into(),
-            friction: None,
-            mass_scale: None,
-            delay_ms: 0.0,
-            duration_s: None,
-            joint_perturbation_rad: 0.0,
-            sets: Vec::new(),
-        }
+        TrialOptions::lock_step()
     }
 
     pub(crate) fn push(c: Controller, v: f64, at: f64) -> TrialSpec {

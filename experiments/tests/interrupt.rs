@@ -20,15 +20,7 @@ fn spec(at: f64) -> TrialSpec {
         block_at_s: None,
         block_ms: None,
         seed: 4,
-        options: TrialOptions {
-            clock: "lock-step".into(),
-            friction: None,
-            mass_scale: None,
-            delay_ms: 0.0,
-            duration_s: None,
-            joint_perturbation_rad: 0.0,
-            sets: Vec::new(),
-        },
+        options: TrialOptions::lock_step(),
     }
 }
 
