@@ -532,4 +532,30 @@ mod tests {
         assert!((p * support).norm() < 0.1 * support.norm(), "support is mostly wrench: {}", (p * support).norm());
         assert!(cost.internal_forces(StanceSet(0b0001), &stand.x).is_none(), "one foot has no internal forces");
     }
+
+    #[test]
+    fn the_force_jacobians_of_an_iterate_are_taken_at_their_own_knots_on_the_pool_as_serially() {
+        let a1 = A1::a1().unwrap();
+        let pool = Arc::new(rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap());
+        let settings = crate::ProblemSettings { max_iterations: 2, ..Default::default() };
+        let mut p = crate::TrackingProblem::stand(&a1, &settings, Some(Arc::clone(&pool))).unwrap();
+        let mut x0 = p.stand.x;
+        x0[robot::NQ + 1] = 0.3;
+        p.solve(&x0, StanceSet::ALL4).unwrap();
+        let iterate = p.solver.reference_rollout();
+        let n = iterate.horizon();
+        let reference = Arc::new(p.stand.reference(&a1, n, iterate.traj.dt).unwrap());
+        let mut serial = A1Cost::new(&a1, Arc::clone(&reference), n, A1Weights::default(), true);
+        let mut parallel = A1Cost::new(&a1, reference, n, A1Weights::default(), true);
+        serial.observe_iterate_on(iterate, None);
+        parallel.observe_iterate_on(iterate, Some(&pool));
+        let taken: Vec<usize> = (0..n).filter(|&k| serial.force_jacobians[k].is_some()).collect();
+        assert!(taken.len() > n / 2, "force terms active at {} of {n} knots", taken.len());
+        for &k in &taken {
+            let j = serial.force_jacobians[k].unwrap();
+            assert!(j.x == iterate.traj.xs[k] && j.u == iterate.traj.us[k], "knot {k}'s Jacobians were taken elsewhere");
+        }
+        let entries = |c: &A1Cost| c.force_jacobians.iter().map(|j| j.map(|j| (j.x, j.u, j.jx, j.ju))).collect::<Vec<_>>();
+        assert!(entries(&serial) == entries(&parallel), "the pool changed the force Jacobians");
+    }
 }
