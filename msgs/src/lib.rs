@@ -65,8 +65,10 @@ pub mod process;
 pub mod service;
 pub mod topics;
 pub mod validate;
+pub mod wake;
 
 pub use header::{monotonic_ns, Header, SCHEMA_VERSION};
 pub use service::{Bus, BusError, Delivery, Received, TopicPublisher, TopicSubscriber, WaitOutcome};
 pub use topics::*;
 pub use validate::{Validate, ValidationError};
+pub use wake::{wait_any, WakeSource};

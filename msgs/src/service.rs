@@ -7,7 +7,7 @@
 //!
 //! Every topic is a publish-subscribe service plus an event service of the same name; a
 //! [`TopicPublisher`] sends and then notifies, a [`TopicSubscriber`] can sleep on the event with a
-//! timeout ([`TopicSubscriber::wait`]) or be polled from a pinned loop ([`TopicSubscriber::latest`]).
+//! timeout ([`TopicSubscriber::wait`]; several topics at once: [`crate::wake::wait_any`]) or be polled from a pinned loop ([`TopicSubscriber::latest`]).
 //!
 //! Dead neighbours: a process killed with SIGKILL leaves its ports registered. The next node
 //! created under the same prefix removes the dead node's resources (iceoryx2's
@@ -415,6 +415,11 @@ impl<T: Topic> TopicSubscriber<T> {
     /// Counters since creation.
     pub fn stats(&self) -> SubscriberStats {
         self.stats
+    }
+
+    /// The event listener (for [`crate::wake::wait_any`]).
+    pub(crate) fn listener(&self) -> &Listener<ipc::Service> {
+        &self.listener
     }
 }
 

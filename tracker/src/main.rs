@@ -54,10 +54,10 @@ enum StateInput {
 }
 
 impl StateInput {
-    fn wait(&self, d: Duration) -> Result<WaitOutcome, msgs::BusError> {
+    fn wake_source(&self) -> &dyn msgs::WakeSource {
         match self {
-            StateInput::Estimate(s) => s.wait(d),
-            StateInput::Truth(s) => s.wait(d),
+            StateInput::Estimate(s) => s,
+            StateInput::Truth(s) => s,
         }
     }
     fn latest(&mut self, on_invalid: impl FnMut(&msgs::ValidationError)) -> Result<Option<EstimatedState>, msgs::BusError> {
@@ -220,7 +220,13 @@ fn run(prefix: &str, cfg: &TrackerConfig, poll: bool, ground_truth: bool) -> Res
         // missed); no new plan: the last good one; a failed publish: retried next tick.
         let mut op_unreadable = false;
         if !poll {
-            match faults.check("wait on EstimatedState", "polling in 1 ms", est_sub.wait(Duration::from_millis(10))) {
+            // A new plan wakes the tracker as a new estimate does: it re-answers the last state
+            // at once (the lock-step gate waits for that answer) instead of at the timeout.
+            match faults.check(
+                "wait on EstimatedState or Trajectory",
+                "polling in 1 ms",
+                msgs::wait_any(&[est_sub.wake_source(), &plan_sub], Duration::from_millis(10)),
+            ) {
                 Some(WaitOutcome::Interrupted) => continue,
                 Some(_) => {}
                 None => std::thread::sleep(Duration::from_millis(1)),
