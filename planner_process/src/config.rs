@@ -51,6 +51,15 @@ pub struct PlannerConfig {
     pub real_time_iterations: usize,
     /// Wall-clock budget of a real-time solve, ms. Default 250 (IV-D).
     pub budget_ms: f64,
+    /// Real time: substeps per knot of the rollouts instead of `substeps` (absent: the same).
+    /// The paper lightens its real-time solves — "reducing the number of robots running in
+    /// parallel in the rollouts and forward passes" (VI) — where lock-step keeps the set-up
+    /// whose results do not depend on computation time.
+    pub real_time_substeps: Option<usize>,
+    /// Real time: step sizes in the line search's first batch instead of `first-batch`.
+    pub real_time_first_batch: Option<usize>,
+    /// Real time: whether to roll out α = 0 instead of `zero-step`.
+    pub real_time_zero_step: Option<bool>,
     /// Real time: plan from the state predicted this far ahead (rounded to knots) by rolling the
     /// previous plan out from the estimate (`planner::MpcSettings::lead_knots`), so that a plan
     /// that takes about this long to solve starts where the robot is when it arrives; the
@@ -121,6 +130,9 @@ impl Default for PlannerConfig {
             lock_step_iterations: 4,
             real_time_iterations: p.max_iterations,
             budget_ms: 250.0,
+            real_time_substeps: None,
+            real_time_first_batch: None,
+            real_time_zero_step: None,
             real_time_lead_ms: 0.0,
             solve_grid_ms: 10.0,
             publish_intermediate: true,
@@ -152,7 +164,7 @@ impl PlannerConfig {
         if !(self.knot_ms.is_finite() && self.knot_ms > 0.0 && self.knot_ms <= 100.0) {
             return bad(format!("knot-ms = {} (0 < Δ ≤ 100)", self.knot_ms));
         }
-        if self.substeps == 0 || self.step_sizes == 0 || self.threads == 0 {
+        if self.substeps == 0 || self.real_time_substeps == Some(0) || self.step_sizes == 0 || self.threads == 0 {
             return bad("substeps, step-sizes and threads must be positive".into());
         }
         if !(self.solve_grid_ms.is_finite() && self.solve_grid_ms >= 0.0) || !(self.budget_ms.is_finite() && self.budget_ms > 0.0) {
@@ -184,6 +196,9 @@ impl PlannerConfig {
             }
             Clock::RealTime => {
                 problem.max_iterations = self.real_time_iterations;
+                problem.substeps = self.real_time_substeps.unwrap_or(self.substeps);
+                problem.first_batch = self.real_time_first_batch.unwrap_or(self.first_batch);
+                problem.zero_step = self.real_time_zero_step.unwrap_or(self.zero_step);
                 (Some(std::time::Duration::from_secs_f64(self.budget_ms * 1e-3)), (self.real_time_lead_ms / self.knot_ms).round() as usize)
             }
         };
@@ -210,6 +225,23 @@ mod tests {
         assert_eq!(l.problem.max_iterations, 4);
         assert_eq!(r.budget, Some(std::time::Duration::from_millis(250)));
         assert_eq!(r.problem.max_iterations, 30);
+    }
+
+    #[test]
+    fn the_real_time_overrides_change_the_real_time_solves_only() {
+        let c = PlannerConfig { real_time_substeps: Some(5), real_time_first_batch: Some(2), real_time_zero_step: Some(false), ..PlannerConfig::default() };
+        let (d, l, r) = (
+            PlannerConfig::default().mpc_settings(Clock::LockStep).unwrap(),
+            c.mpc_settings(Clock::LockStep).unwrap(),
+            c.mpc_settings(Clock::RealTime).unwrap(),
+        );
+        assert_eq!(l, d);
+        assert_eq!((r.problem.substeps, r.problem.first_batch, r.problem.zero_step), (5, 2, false));
+        let unset = PlannerConfig::default().mpc_settings(Clock::RealTime).unwrap();
+        assert_eq!((unset.problem.substeps, unset.problem.first_batch, unset.problem.zero_step), (10, 0, true));
+        let file: PlannerConfig = toml::from_str("real-time-substeps = 5\nreal-time-first-batch = 2\nreal-time-zero-step = false").unwrap();
+        assert_eq!(file, c);
+        assert!(PlannerConfig { real_time_substeps: Some(0), ..PlannerConfig::default() }.mpc_settings(Clock::RealTime).is_err());
     }
 
     #[test]
