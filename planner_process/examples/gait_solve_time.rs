@@ -23,12 +23,19 @@ fn main() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../gait_reference/refs/trot_0p2.json");
     let gait = planner_process::gait::load(&path, 0.01).expect("gait");
     let pool = Arc::new(rayon::ThreadPoolBuilder::new().num_threads(2).build().expect("pool"));
-    // (name, horizon, iterations, step sizes, first batch, substeps)
-    let variants: [(&str, usize, usize, usize, usize, usize); 4] =
-        [("h50 i4 s12", 50, 4, 12, 0, 10), ("h50 i4 s12 fb2", 50, 4, 12, 2, 10), ("h50 i2 s12 fb2", 50, 2, 12, 2, 10), ("h50 i4 s12 fb1", 50, 4, 12, 1, 10)];
+    // (name, horizon, iterations, step sizes, first batch, substeps, α = 0 rolled out); the
+    // first is the walking stack's lock-step set-up (planner_process/config/walk.toml).
+    let variants: [(&str, usize, usize, usize, usize, usize, bool); 5] = [
+        ("walk (fb2 1ms a0)", 50, 4, 12, 2, 10, true),
+        ("fb2 1ms no-a0", 50, 4, 12, 2, 10, false),
+        ("fb2 2ms a0", 50, 4, 12, 2, 5, true),
+        ("fb2 2ms no-a0", 50, 4, 12, 2, 5, false),
+        ("all12 1ms a0", 50, 4, 12, 0, 10, true),
+    ];
     let mut rows = Vec::new();
-    for (name, horizon, iterations, steps, first_batch, substeps) in variants {
-        let problem = ProblemSettings { horizon, max_iterations: iterations, step_sizes: steps, first_batch, substeps, ..ProblemSettings::default() };
+    for (name, horizon, iterations, steps, first_batch, substeps, zero_step) in variants {
+        let problem =
+            ProblemSettings { horizon, max_iterations: iterations, step_sizes: steps, first_batch, substeps, zero_step, ..ProblemSettings::default() };
         let built = Instant::now();
         let mut mpc = Mpc::gait(&a1, MpcSettings { problem, budget: None, settle_start: true, lead_knots: 0 }, &gait, Some(Arc::clone(&pool))).expect("mpc");
         let build_ms = built.elapsed().as_secs_f64() * 1e3;
