@@ -122,13 +122,13 @@ pub use algorithm::coulomb_impact::{
 };
 pub use algorithm::crba::crba;
 pub use algorithm::feet::{
-    foot_forces_to_wrenches, foot_heights, foot_jacobians, foot_kinematics,
+    foot_forces_to_wrenches, foot_heights, foot_jacobians, foot_jacobians_at_placements, foot_kinematics,
     foot_kinematics_in_base, foot_positions, foot_velocities,
 };
 pub use algorithm::impact::{impact_map, ImpactSolution};
 pub use algorithm::kinematics::{forward_kinematics, forward_kinematics_acceleration};
 pub use algorithm::points::{point_jacobian, point_jacobian_columns};
-pub use algorithm::rnea::{gravity_torques, nonlinear_effects, rnea, rnea_with_forces};
+pub use algorithm::rnea::{gravity_torques, nonlinear_effects, nonlinear_effects_at_placements, rnea, rnea_with_forces};
 pub use algorithm::stand::{stand_configuration, stand_torques};
 pub use algorithm::terms::all_terms;
 pub use chart::{difference_state, integrate_state, integrate_state_jacobians, SdkChart};

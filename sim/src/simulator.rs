@@ -20,7 +20,10 @@
 
 use std::sync::Arc;
 
-use dynamics::{cholesky, crba, foot_jacobians, integrate, mass_solve_in_place, nonlinear_effects, point_jacobian_columns, Data, Model, MotorMap};
+use dynamics::{
+    cholesky, crba, foot_jacobians_at_placements, integrate, mass_solve_in_place, nonlinear_effects_at_placements, point_jacobian_columns, Data, Model,
+    MotorMap,
+};
 use nalgebra::{DVector, SMatrix, SVector, Vector3};
 use robot::{NQ, NUM_LEGS, NUM_MOTORS, NV};
 
@@ -283,8 +286,9 @@ impl Simulator {
         for j in 0..NV {
             self.mass_diagonal[j] = self.data.crba.mass_matrix[(j, j)];
         }
-        nonlinear_effects(&self.model, &mut self.data, q, v)?;
-        foot_jacobians(&self.model, &mut self.data, q)?;
+        // CRBA left the joint placements at q: RNEA and the foot pass reuse them.
+        nonlinear_effects_at_placements(&self.model, &mut self.data, v)?;
+        foot_jacobians_at_placements(&self.model, &mut self.data)?;
         self.record_contact_points();
         let mut saturated = self.motors.predict(&self.params.motor, &self.map, dt, state, command);
         self.report.invalid_command_mask = self.motors.invalid;

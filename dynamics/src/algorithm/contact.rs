@@ -11,7 +11,7 @@ use super::cholesky::{cholesky, solve_in_place, solve_lt_sparse};
 use super::feet::{fill_jacobians, fill_positions, fill_velocities_and_drift};
 use super::kinematics::complete_from_local;
 use crate::algorithm::crba::crba;
-use crate::algorithm::rnea::nonlinear_effects;
+use crate::algorithm::rnea::nonlinear_effects_at_placements;
 use crate::configuration::check_v;
 use crate::data::Data;
 use crate::error::DynamicsError;
@@ -100,7 +100,7 @@ pub fn stance_dynamics<'d, T: Scalar>(
     stance.check(model)?;
     crba(model, data, q)?;
     cholesky(model, data)?;
-    nonlinear_effects(model, data, q, v)?;
+    nonlinear_effects_at_placements(model, data, v)?;
     // RNEA left the joint placements and body twists at (q, v): reuse them.
     complete_from_local(model, data, v);
     fill_positions(model, data);

@@ -2,7 +2,7 @@
 //! centres. Foot `i` is `model.feet[i]` (SDK leg `i` on the A1). The contact point is the centre
 //! minus the radius along world z, so foot height = `position[i].z − radius`.
 
-use super::kinematics::{forward_kinematics, forward_kinematics_acceleration};
+use super::kinematics::{forward_kinematics, forward_kinematics_acceleration, world_from_local};
 use crate::data::Data;
 use crate::error::DynamicsError;
 use crate::model::Model;
@@ -48,6 +48,19 @@ pub fn foot_jacobians<'d, T: Scalar>(
     q: &DVector<T>,
 ) -> Result<&'d nalgebra::DMatrix<T>, DynamicsError> {
     forward_kinematics(model, data, q)?;
+    fill_positions(model, data);
+    fill_jacobians(model, data);
+    Ok(&data.feet.jacobian)
+}
+
+/// [`foot_jacobians`] at the q whose joint placements `data.kinematics.local` already hold (as
+/// [`crate::crba`] or RNEA leave them): the same bits, without recomputing them.
+pub fn foot_jacobians_at_placements<'d, T: Scalar>(
+    model: &Model<T>,
+    data: &'d mut Data<T>,
+) -> Result<&'d nalgebra::DMatrix<T>, DynamicsError> {
+    data.check(model)?;
+    world_from_local(model, data);
     fill_positions(model, data);
     fill_jacobians(model, data);
     Ok(&data.feet.jacobian)

@@ -84,6 +84,15 @@ pub fn forward_kinematics_acceleration<T: Scalar>(
     Ok(())
 }
 
+/// World placements from `data.kinematics.local`, as [`forward_kinematics`] composes them.
+pub(crate) fn world_from_local<T: Scalar>(model: &Model<T>, data: &mut Data<T>) {
+    let kin = &mut data.kinematics;
+    kin.world[0] = kin.local[0];
+    for k in 1..model.nbodies() {
+        kin.world[k] = kin.world[model.parent[k]] * kin.local[k];
+    }
+}
+
 /// Completes the kinematics from `data.kinematics.{local, velocity}` already set at `(q, v)` by
 /// RNEA (e.g. [`crate::nonlinear_effects`]): world placements and the zero-q̈ accelerations that
 /// give `J̇ v`, without recomputing the joint placements.

@@ -33,7 +33,7 @@ pub fn rnea<'d, T: Scalar>(
         model,
         &mut data.kinematics,
         &mut data.rnea,
-        q,
+        Placements::At(q),
         Some(v),
         Some(a),
         None,
@@ -61,7 +61,7 @@ pub fn rnea_with_forces<'d, T: Scalar>(
         model,
         &mut data.kinematics,
         &mut data.rnea,
-        q,
+        Placements::At(q),
         Some(v),
         Some(a),
         Some(fext),
@@ -78,13 +78,33 @@ pub fn nonlinear_effects<'d, T: Scalar>(
     q: &DVector<T>,
     v: &DVector<T>,
 ) -> Result<&'d DVector<T>, DynamicsError> {
+    bias(model, data, Placements::At(q), v)
+}
+
+/// [`nonlinear_effects`] at the q whose placements `data.kinematics.local` already hold (as
+/// [`crate::crba`], [`crate::forward_kinematics`] or RNEA leave them): the same bits, without
+/// recomputing the joint placements (a simulator step needs M(q) and b(q, v) at one q).
+pub fn nonlinear_effects_at_placements<'d, T: Scalar>(
+    model: &Model<T>,
+    data: &'d mut Data<T>,
+    v: &DVector<T>,
+) -> Result<&'d DVector<T>, DynamicsError> {
+    bias(model, data, Placements::Given, v)
+}
+
+fn bias<'d, T: Scalar>(
+    model: &Model<T>,
+    data: &'d mut Data<T>,
+    placements: Placements<'_, T>,
+    v: &DVector<T>,
+) -> Result<&'d DVector<T>, DynamicsError> {
     check_v(model, "v", v)?;
     let mut out = std::mem::take(&mut data.rnea.nle);
     let r = rnea_core(
         model,
         &mut data.kinematics,
         &mut data.rnea,
-        q,
+        placements,
         Some(v),
         None,
         None,
@@ -92,6 +112,13 @@ pub fn nonlinear_effects<'d, T: Scalar>(
     );
     data.rnea.nle = out;
     r.map(|_| &data.rnea.nle)
+}
+
+/// Where RNEA's placements come from: computed at q, or already in `data.kinematics.local`.
+#[derive(Clone, Copy)]
+enum Placements<'a, T: Scalar> {
+    At(&'a DVector<T>),
+    Given,
 }
 
 /// The gravity torques `g(q)`. Returns `data.rnea.gravity` (len nv).
@@ -105,7 +132,7 @@ pub fn gravity_torques<'d, T: Scalar>(
         model,
         &mut data.kinematics,
         &mut data.rnea,
-        q,
+        Placements::At(q),
         None,
         None,
         None,
@@ -120,7 +147,7 @@ fn rnea_core<T: Scalar>(
     model: &Model<T>,
     kin: &mut Kinematics<T>,
     ws: &mut RneaWorkspace<T>,
-    q: &DVector<T>,
+    placements: Placements<'_, T>,
     v: Option<&DVector<T>>,
     a: Option<&DVector<T>>,
     fext: Option<&[Force<T>]>,
@@ -129,10 +156,16 @@ fn rnea_core<T: Scalar>(
     if kin.local.len() != model.nbodies() || ws.force.len() != model.nbodies() {
         return Err(DynamicsError::DataMismatch);
     }
-    check_q(model, q)?;
     check_len("tau", model.nv, tau.len())?;
-    let base = base_placement(q)?;
-    kin.local[0] = base;
+    let base = match placements {
+        Placements::At(q) => {
+            check_q(model, q)?;
+            let base = base_placement(q)?;
+            kin.local[0] = base;
+            base
+        }
+        Placements::Given => kin.local[0],
+    };
     let v0 = v.map_or(Motion::zero(), base_motion);
     let mut a0 = a.map_or(Motion::zero(), base_motion);
     a0.linear -= base.rotation.tr_mul(&model.gravity);
@@ -149,8 +182,14 @@ fn rnea_core<T: Scalar>(
     ws.force[0] = f0;
     for k in 1..model.nbodies() {
         let p = model.parent[k];
-        let m = joint_local_placement(model, k, q[Model::<T>::q_index(k)]);
-        kin.local[k] = m;
+        let m = match placements {
+            Placements::At(q) => {
+                let m = joint_local_placement(model, k, q[Model::<T>::q_index(k)]);
+                kin.local[k] = m;
+                m
+            }
+            Placements::Given => kin.local[k],
+        };
         let axis = model.joint_axis[k];
         let iv = Model::<T>::v_index(k);
         let y = &model.body_inertia[k];

@@ -4,7 +4,7 @@
 use super::cholesky::cholesky;
 use super::crba::crba;
 use super::feet::foot_kinematics;
-use super::rnea::nonlinear_effects;
+use super::rnea::nonlinear_effects_at_placements;
 use crate::data::Data;
 use crate::error::DynamicsError;
 use crate::model::Model;
@@ -22,6 +22,6 @@ pub fn all_terms<T: Scalar>(
 ) -> Result<(), DynamicsError> {
     crba(model, data, q)?;
     cholesky(model, data)?;
-    nonlinear_effects(model, data, q, v)?;
+    nonlinear_effects_at_placements(model, data, v)?;
     foot_kinematics(model, data, q, v)
 }
