@@ -3,34 +3,18 @@
 //! there (`tracker::Handover` in the loop); a plan that starts before the robot's time takes
 //! over at once.
 
+mod common;
+
 use std::time::Duration;
 
+use common::{stand_plan, T0};
 use msgs::process::PeriodicTimer;
 use msgs::{Bus, EstimatedState, LowCmd, Trajectory};
 use process_tests::{unique_prefix, ChildGuard};
 use tracker::{StandConfig, StandPlanner};
 
 const TRACKER: &str = env!("CARGO_BIN_EXE_tracker");
-const T0: u64 = 1_000_000_000;
 const MS: u64 = 1_000_000;
-
-/// A plan that holds the stand for `knots` × 10 ms from robot time `t0_ns`.
-fn stand_plan(id: u64, t0_ns: u64, knots: usize) -> Box<Trajectory> {
-    let stand = StandPlanner::new(&StandConfig::default()).unwrap().canonical().clone();
-    let mut t = Trajectory::new_boxed();
-    t.trajectory_id = id;
-    t.t0_robot_ns = t0_ns;
-    t.knot_dt = 0.01;
-    t.knot_count = knots as u32;
-    t.final_plan = 1;
-    for kn in &mut t.knots[..knots] {
-        kn.q = stand.q;
-        kn.u = stand.u;
-        kn.k.copy_from_slice(&stand.k);
-        kn.contact_mask = 0b1111;
-    }
-    t
-}
 
 #[test]
 fn a_plan_that_starts_ahead_takes_over_at_its_start_and_a_late_one_at_once() {

@@ -3,32 +3,17 @@
 //! applied; a tracker that noticed the plan only when its 10 ms wait on the estimate timed out
 //! made every gated tick of a baseline run 10 ms long (a 10 s walk took 100 s, at 22 % CPU).
 
+mod common;
+
 use std::time::{Duration, Instant};
 
+use common::{stand_plan, T0};
 use msgs::{Bus, EstimatedState, LowCmd, Trajectory};
 use process_tests::{unique_prefix, ChildGuard};
 use tracker::{StandConfig, StandPlanner};
 
 const TRACKER: &str = env!("CARGO_BIN_EXE_tracker");
-const T0: u64 = 1_000_000_000;
 const MS: u64 = 1_000_000;
-
-fn stand_plan(id: u64, t0_ns: u64) -> Box<Trajectory> {
-    let stand = StandPlanner::new(&StandConfig::default()).unwrap().canonical().clone();
-    let mut t = Trajectory::new_boxed();
-    t.trajectory_id = id;
-    t.t0_robot_ns = t0_ns;
-    t.knot_dt = 0.01;
-    t.knot_count = 20;
-    t.final_plan = 1;
-    for kn in &mut t.knots[..20] {
-        kn.q = stand.q;
-        kn.u = stand.u;
-        kn.k.copy_from_slice(&stand.k);
-        kn.contact_mask = 0b1111;
-    }
-    t
-}
 
 #[test]
 fn a_plan_that_arrives_after_its_state_was_answered_is_applied_at_once() {
@@ -41,7 +26,7 @@ fn a_plan_that_arrives_after_its_state_was_answered_is_applied_at_once() {
     std::thread::sleep(Duration::from_millis(1000));
     let stand = StandPlanner::new(&StandConfig::default()).unwrap().canonical().clone();
     const ROUNDS: u64 = 20;
-    let built: Vec<Box<Trajectory>> = (0..ROUNDS).map(|r| stand_plan(r + 1, T0 + r * 20 * MS)).collect();
+    let built: Vec<Box<Trajectory>> = (0..ROUNDS).map(|r| stand_plan(r + 1, T0 + r * 20 * MS, 20)).collect();
     let mut delays_ms = Vec::new();
     for (r, plan) in built.iter().enumerate() {
         let t = T0 + r as u64 * 20 * MS;
