@@ -74,6 +74,8 @@ fn a_plan_that_starts_ahead_takes_over_at_its_start_and_a_late_one_at_once() {
     // A few ticks of slack after each publication: the plan reaches the tracker with the next estimates.
     assert_eq!(ids(20, 100), vec![1], "plan 1 is followed");
     assert_eq!(ids(105, 150), vec![1], "plan 2 does not interrupt plan 1 before its start");
-    assert_eq!(ids(150, 200), vec![2], "plan 2 takes over at its start");
+    // Up to 199 ms: plan 3 arrives after the estimate of 199 ms, and the tracker re-answers its
+    // last estimate when a plan arrives (a0618c1), so 199 ms may be answered by plan 3 as well.
+    assert_eq!(ids(150, 199), vec![2], "plan 2 takes over at its start");
     assert_eq!(ids(205, 300), vec![3], "a plan whose start has passed takes over at once");
 }
