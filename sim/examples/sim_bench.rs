@@ -59,6 +59,9 @@ fn main() {
         }
         step_runs.push(t.elapsed().as_secs_f64() * 1e6 / args.steps as f64);
     }
+    // The fastest run: on a shared machine the figure least disturbed by neighbours, the one to
+    // compare two builds by (interleaved).
+    let step_us_min = step_runs.iter().copied().fold(f64::INFINITY, f64::min);
     let step_us = median(step_runs);
     let realtime_factor = params.dt * 1e6 / step_us;
 
@@ -113,13 +116,14 @@ fn main() {
     let load_after = load_average();
 
     println!("sim_bench (A1, dt {} ms, medians of {runs} runs; load average {load_before:.2} before, {load_after:.2} after)", params.dt * 1e3);
-    println!("  step, 4 feet in contact      {step_us:8.2} µs   → real-time factor {realtime_factor:.0} on one thread");
+    println!("  step, 4 feet in contact      {step_us:8.2} µs   → real-time factor {realtime_factor:.0} on one thread (fastest run {step_us_min:.2} µs)");
     println!("  batch 64 × 500 steps, 1 thr  {batch_1:8.1} ms");
     println!("  batch 64 × 500 steps, 2 thr  {batch_2:8.1} ms   → speedup {speedup:.2}");
     println!("  (plain arithmetic tasks on the same pools: speedup {machine_speedup:.2} — what the shared machine allows now)");
     if args.json {
         let out = serde_json::json!({
             "step_us": step_us,
+            "step_us_min": step_us_min,
             "realtime_factor_1thread": realtime_factor,
             "batch_64x500_ms": batch_2,
             "batch_64x500_ms_1thread": batch_1,

@@ -1,20 +1,23 @@
 //! The Delassus matrix `G = J M̃⁻¹ Jᵀ` of the active contact points from the tree-sparse factor
 //! `M̃ = Lᵀ D L` that `dynamics::cholesky` leaves in `data.crba.ltdl`.
 //!
-//! **Stop-gap, to move into `dynamics`.** `dynamics` has exactly this as its crate-private
+//! **Stop-gap, to move into `dynamics`.** `dynamics` has the same as its crate-private
 //! `build_delassus`, but its public `delassus()` re-runs CRBA and the factorisation, which would
-//! drop the implicit motor terms the simulator adds to M's diagonal, and `Model::dof_parent`
-//! (the factor's sparsity) is crate-private too. Requested: a public
+//! drop the implicit motor terms the simulator adds to M's diagonal. Requested: a public
 //! `delassus_from_factor(model, data, stance)` using the factor and foot Jacobians already in
-//! `data`, and a public `dof_parent`. Until then this module rebuilds the sparsity from the
-//! public `Model::parent` (same rule as `dynamics/src/model/urdf.rs`) and does the sparse
-//! solves itself; `tests/delassus.rs` checks it against `dynamics::delassus` and a dense M⁻¹.
+//! `data`. Until then this module does the sparse solves itself; `tests/delassus.rs` checks it
+//! against `dynamics::delassus` and a dense M⁻¹.
 //!
-//! With Y = J L⁻¹ (row r: solve Lᵀ yᵀ = J_rᵀ, which keeps the sparsity of point r's support: the
-//! support is closed under the factor's parents), G = Y D⁻¹ Yᵀ; two rows share only the dofs
-//! common to both supports, the common prefix of the two ascending lists: the base for points on
-//! different legs or on the trunk, the leg's joints down to the higher of the two bodies for two
-//! points of one leg (a knee and its foot share base, hip and thigh).
+//! With Y = J L⁻¹ (row r: solve Lᵀ yᵀ = J_rᵀ, which keeps the sparsity of point r's support),
+//! G = Y D⁻¹ Yᵀ. A point's support is a path of the factor's tree (the root's chain down to the
+//! point's body, [`Model::dof_ancestors`]), so every later entry of the ascending list descends
+//! from every earlier one: entry m of y is J_r at that dof minus L·y over the later entries,
+//! gathered in a register from the deepest up. That is the same arithmetic, in the same order, as
+//! pushing each finished entry into its ancestors, without the round trips through memory.
+//! Two rows share only the dofs common to both supports, the common prefix of the two lists
+//! (fixed per pair of points): the base for points on different legs or on the trunk, the leg's
+//! joints down to the higher of the two bodies for two points of one leg (a knee and its foot
+//! share base, hip and thigh).
 
 use dynamics::Model;
 use nalgebra::{DMatrix, SMatrix};
@@ -23,48 +26,45 @@ use robot::{NUM_LEGS, NV};
 use crate::contact::body::BodyPoints;
 use crate::contact::{MAX_CONTACTS, MAX_ROWS};
 
-const NONE: usize = usize::MAX;
-
-/// The sparsity of the factor and scratch for the rows of Y.
+/// The supports of the contact points, their shared prefixes, and scratch for the rows of Y.
 #[derive(Debug, Clone)]
 pub struct DelassusBuilder {
-    /// Parent dof of each dof in the factor's tree (`NONE` for the root).
-    dof_parent: [usize; NV],
     /// Support (ascending velocity indices) of each contact point (feet, then body points),
     /// and its length.
     support: [[usize; NV]; MAX_CONTACTS],
     support_len: [usize; MAX_CONTACTS],
-    /// Rows of Y = J L⁻¹ for the active rows.
-    y: SMatrix<f64, MAX_ROWS, NV>,
+    /// Length of the common prefix of the supports of two points.
+    shared: [[u8; MAX_CONTACTS]; MAX_CONTACTS],
+    /// Rows of Y = J L⁻¹ for the active rows, entry m at the row's point's support[m].
+    y: [[f64; NV]; MAX_ROWS],
     d_inv: [f64; NV],
 }
 
 impl DelassusBuilder {
     /// For `model` (nv = 18, four feet) and its body points.
+    ///
+    /// # Panics
+    /// If a point's support is not the path of the factor's tree from the root to its body (a
+    /// model that breaks the rule the solves rely on; not data).
     pub fn new(model: &Model, body: &BodyPoints) -> Self {
-        let mut dof_parent = [NONE; NV];
-        for (i, p) in dof_parent.iter_mut().enumerate() {
-            *p = match i {
-                0 => NONE,
-                1..=5 => i - 1,
-                _ => {
-                    let parent = model.parent[i - 5];
-                    if parent == 0 {
-                        5
-                    } else {
-                        Model::<f64>::v_index(parent)
-                    }
-                }
-            };
-        }
         let mut support = [[0; NV]; MAX_CONTACTS];
         let mut support_len = [0; MAX_CONTACTS];
         for c in 0..MAX_CONTACTS {
             let s: &[usize] = if c < NUM_LEGS { &model.feet[c].support } else { body.support(c - NUM_LEGS) };
+            for (m, &j) in s.iter().enumerate() {
+                assert!(model.dof_ancestors(j).iter().rev().eq(s[..m].iter()), "support of contact point {c} is not a path of the factor's tree");
+            }
             support_len[c] = s.len();
             support[c][..s.len()].copy_from_slice(s);
         }
-        Self { dof_parent, support, support_len, y: SMatrix::zeros(), d_inv: [0.0; NV] }
+        let mut shared = [[0u8; MAX_CONTACTS]; MAX_CONTACTS];
+        for a in 0..MAX_CONTACTS {
+            for b in 0..MAX_CONTACTS {
+                let (sa, sb) = (&support[a][..support_len[a]], &support[b][..support_len[b]]);
+                shared[a][b] = sa.iter().zip(sb).take_while(|(x, y)| x == y).count() as u8;
+            }
+        }
+        Self { support, support_len, shared, y: [[0.0; NV]; MAX_ROWS], d_inv: [0.0; NV] }
     }
 
     /// Builds G (both triangles of the top-left `3·count` block) for the active contact points
@@ -74,33 +74,28 @@ impl DelassusBuilder {
         for j in 0..NV {
             self.d_inv[j] = 1.0 / ltdl[(j, j)];
         }
-        let mut x = [0.0; NV];
+        // Column-major: L[i][j] at j·nv + i.
+        let l = ltdl.as_slice();
         for (s, &f) in point.iter().enumerate() {
             let sup = &self.support[f][..self.support_len[f]];
             for a in 0..3 {
                 let r = 3 * s + a;
-                for &j in sup {
-                    x[j] = jacobian[(r, j)];
-                }
-                // Lᵀ yᵀ = J_rᵀ over the support (descending: children before ancestors).
-                for &i in sup.iter().rev() {
-                    let xi = x[i];
-                    let mut j = self.dof_parent[i];
-                    while j != NONE {
-                        x[j] -= ltdl[(i, j)] * xi;
-                        j = self.dof_parent[j];
+                let y = &mut self.y[r];
+                for m in (0..sup.len()).rev() {
+                    let j = sup[m];
+                    let col = &l[j * NV..(j + 1) * NV];
+                    let mut acc = jacobian[(r, j)];
+                    for n in (m + 1..sup.len()).rev() {
+                        acc -= col[sup[n]] * y[n];
                     }
-                }
-                for &j in sup {
-                    self.y[(r, j)] = x[j];
-                    x[j] = 0.0;
+                    y[m] = acc;
                 }
             }
         }
         for (s, &fs) in point.iter().enumerate() {
+            let ss = &self.support[fs][..self.support_len[fs]];
             for (t, &ft) in point.iter().enumerate().take(s + 1) {
-                let ss = &self.support[fs][..self.support_len[fs]];
-                let st = &self.support[ft][..self.support_len[ft]];
+                let common = &ss[..usize::from(self.shared[fs][ft])];
                 for a in 0..3 {
                     let r = 3 * s + a;
                     for b in 0..3 {
@@ -108,12 +103,10 @@ impl DelassusBuilder {
                         if c > r {
                             continue;
                         }
+                        let (yr, yc) = (&self.y[r], &self.y[c]);
                         let mut g = 0.0;
-                        for (&j, &j2) in ss.iter().zip(st.iter()) {
-                            if j != j2 {
-                                break;
-                            }
-                            g += self.y[(r, j)] * self.y[(c, j)] * self.d_inv[j];
+                        for (m, &j) in common.iter().enumerate() {
+                            g += yr[m] * yc[m] * self.d_inv[j];
                         }
                         delassus[(r, c)] = g;
                         delassus[(c, r)] = g;

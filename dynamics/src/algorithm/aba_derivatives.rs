@@ -88,17 +88,14 @@ pub fn aba_derivatives<'d, T: Scalar>(
 ///    rows of earlier columns are already final, and the upper triangle is mirrored at the end,
 ///    so the result is exactly symmetric.
 pub(crate) fn fill_minv<T: Scalar>(model: &Model<T>, ltdl: &DMatrix<T>, out: &mut DMatrix<T>) {
-    const NONE: usize = usize::MAX;
     let n = model.nv;
-    let lambda = &model.dof_parent;
     let l = ltdl.as_slice();
     out.fill_with_identity();
     let s = out.as_mut_slice();
     // Step 1: L⁻¹. Column i is final once every descendant has been pushed into it (all of
     // them have larger indices); it is nonzero only on rows ≥ i.
     for i in (0..n).rev() {
-        let mut j = lambda[i];
-        while j != NONE {
+        for &j in model.dof_ancestors(i) {
             let a = l[j * n + i];
             let (left, right) = s.split_at_mut(i * n);
             let src = &right[i..n];
@@ -106,7 +103,6 @@ pub(crate) fn fill_minv<T: Scalar>(model: &Model<T>, ltdl: &DMatrix<T>, out: &mu
             for (d, &x) in dst.iter_mut().zip(src) {
                 *d -= a * x;
             }
-            j = lambda[j];
         }
     }
     // Step 2: lower triangle of M⁻¹, in place.
@@ -117,14 +113,12 @@ pub(crate) fn fill_minv<T: Scalar>(model: &Model<T>, ltdl: &DMatrix<T>, out: &mu
         for x in col.iter_mut() {
             *x *= dinv;
         }
-        let mut j = lambda[i];
-        while j != NONE {
+        for &j in model.dof_ancestors(i) {
             let a = l[j * n + i];
             let src = &left[j * n + i..j * n + n];
             for (d, &x) in col.iter_mut().zip(src) {
                 *d -= a * x;
             }
-            j = lambda[j];
         }
     }
     // Mirror the strict lower triangle into the upper one.

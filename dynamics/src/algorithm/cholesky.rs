@@ -8,8 +8,6 @@ use crate::model::Model;
 use crate::scalar::Scalar;
 use nalgebra::{DMatrix, DVector};
 
-const NONE: usize = usize::MAX;
-
 /// Factors `data.crba.mass_matrix` (from [`crate::crba`]) into `data.crba.ltdl`.
 pub fn cholesky<T: Scalar>(model: &Model<T>, data: &mut Data<T>) -> Result<(), DynamicsError> {
     data.check(model)?;
@@ -17,23 +15,21 @@ pub fn cholesky<T: Scalar>(model: &Model<T>, data: &mut Data<T>) -> Result<(), D
     let n = model.nv;
     // Column-major storage: entry (r, c) at c·n + r.
     let h = data.crba.ltdl.as_mut_slice();
-    let lambda = &model.dof_parent;
     for k in (0..n).rev() {
         let hkk = h[k * n + k];
         if hkk <= T::zero() {
             return Err(DynamicsError::SingularMassMatrix);
         }
-        let mut i = lambda[k];
-        while i != NONE {
+        let ancestors = model.dof_ancestors(k);
+        for (m, &i) in ancestors.iter().enumerate() {
             let a = h[i * n + k] / hkk;
-            let mut j = i;
-            while j != NONE {
+            // j = i, then i's ancestors, which are the rest of k's.
+            h[i * n + i] -= a * h[i * n + k];
+            for &j in &ancestors[m + 1..] {
                 let hkj = h[j * n + k];
                 h[j * n + i] -= a * hkj;
-                j = lambda[j];
             }
             h[i * n + k] = a;
-            i = lambda[i];
         }
     }
     Ok(())
@@ -41,15 +37,13 @@ pub fn cholesky<T: Scalar>(model: &Model<T>, data: &mut Data<T>) -> Result<(), D
 
 /// Solves `Lᵀ x = b` in place (x overwrites b).
 #[inline]
-pub(crate) fn solve_lt<T: Scalar>(lambda: &[usize], l: &DMatrix<T>, x: &mut [T]) {
+pub(crate) fn solve_lt<T: Scalar>(model: &Model<T>, l: &DMatrix<T>, x: &mut [T]) {
     let n = l.nrows();
     let l = l.as_slice();
     for i in (0..x.len()).rev() {
         let xi = x[i];
-        let mut j = lambda[i];
-        while j != NONE {
+        for &j in model.dof_ancestors(i) {
             x[j] -= l[j * n + i] * xi;
-            j = lambda[j];
         }
     }
 }
@@ -58,7 +52,7 @@ pub(crate) fn solve_lt<T: Scalar>(lambda: &[usize], l: &DMatrix<T>, x: &mut [T])
 /// list of dofs): x keeps that sparsity, so only the support is visited.
 #[inline]
 pub(crate) fn solve_lt_sparse<T: Scalar>(
-    lambda: &[usize],
+    model: &Model<T>,
     l: &DMatrix<T>,
     x: &mut [T],
     support: &[usize],
@@ -67,25 +61,21 @@ pub(crate) fn solve_lt_sparse<T: Scalar>(
     let l = l.as_slice();
     for &i in support.iter().rev() {
         let xi = x[i];
-        let mut j = lambda[i];
-        while j != NONE {
+        for &j in model.dof_ancestors(i) {
             x[j] -= l[j * n + i] * xi;
-            j = lambda[j];
         }
     }
 }
 
 /// Solves `L x = b` in place.
 #[inline]
-pub(crate) fn solve_l<T: Scalar>(lambda: &[usize], l: &DMatrix<T>, x: &mut [T]) {
+pub(crate) fn solve_l<T: Scalar>(model: &Model<T>, l: &DMatrix<T>, x: &mut [T]) {
     let n = l.nrows();
     let l = l.as_slice();
     for i in 0..x.len() {
-        let mut j = lambda[i];
         let mut s = x[i];
-        while j != NONE {
+        for &j in model.dof_ancestors(i) {
             s -= l[j * n + i] * x[j];
-            j = lambda[j];
         }
         x[i] = s;
     }
@@ -106,9 +96,9 @@ pub fn mass_solve_in_place<T: Scalar>(
 /// `x ← M⁻¹ x` given the LTDL factor.
 #[inline]
 pub(crate) fn solve_in_place<T: Scalar>(model: &Model<T>, ltdl: &DMatrix<T>, x: &mut [T]) {
-    solve_lt(&model.dof_parent, ltdl, x);
+    solve_lt(model, ltdl, x);
     for (i, xi) in x.iter_mut().enumerate() {
         *xi /= ltdl[(i, i)];
     }
-    solve_l(&model.dof_parent, ltdl, x);
+    solve_l(model, ltdl, x);
 }

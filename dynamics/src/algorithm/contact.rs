@@ -204,7 +204,7 @@ pub(crate) fn build_delassus<T: Scalar>(
             }
             // Row of Y = J L⁻¹ solves Lᵀ yᵀ = Jᵀ and keeps the sparsity of the foot's support;
             // Z = Y D^{-1/2} so that G = Z Zᵀ.
-            solve_lt_sparse(&model.dof_parent, ltdl, z, &foot.support);
+            solve_lt_sparse(model, ltdl, z, &foot.support);
             for &j in &foot.support {
                 z[j] *= c.d_inv_sqrt[j];
             }

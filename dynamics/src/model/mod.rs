@@ -74,6 +74,12 @@ pub struct Model<T: Scalar = f64> {
     pub gravity: Vector3<T>,
     /// Parent of each velocity index in the tree-sparse Cholesky (`usize::MAX` for none).
     pub(crate) dof_parent: Vec<usize>,
+    /// The ancestors of every velocity index in the factor's tree, nearest first (the chain that
+    /// `dof_parent` links), all in one list: dof i's are `dof_ancestors[dof_ancestor_start[i]..
+    /// dof_ancestor_start[i + 1]]`. The factorisation and the solves walk these slices, whose
+    /// loads do not wait on each other as a walk of the parent links does.
+    pub(crate) dof_ancestors: Vec<usize>,
+    pub(crate) dof_ancestor_start: Vec<usize>,
 }
 
 impl<T: Scalar> Model<T> {
@@ -127,6 +133,29 @@ impl<T: Scalar> Model<T> {
             .map(|i| i + 1)
     }
 
+    /// The ancestors of velocity index `i` in the tree-sparse factor `M = Lᵀ D L` (the dofs `j`
+    /// with `L[i][j]` possibly nonzero), nearest first. The floating base's six dofs form a
+    /// chain 0 ← 1 ← … ← 5, a joint's parent dof is its parent body's joint (or dof 5).
+    #[inline(always)]
+    pub fn dof_ancestors(&self, i: usize) -> &[usize] {
+        &self.dof_ancestors[self.dof_ancestor_start[i]..self.dof_ancestor_start[i + 1]]
+    }
+
+    /// Fills the ancestor lists from `dof_parent`.
+    pub(crate) fn index_dof_ancestors(&mut self) {
+        self.dof_ancestors.clear();
+        self.dof_ancestor_start.clear();
+        for i in 0..self.dof_parent.len() {
+            self.dof_ancestor_start.push(self.dof_ancestors.len());
+            let mut j = self.dof_parent[i];
+            while j != usize::MAX {
+                self.dof_ancestors.push(j);
+                j = self.dof_parent[j];
+            }
+        }
+        self.dof_ancestor_start.push(self.dof_ancestors.len());
+    }
+
     /// Total mass, kg.
     pub fn total_mass(&self) -> T {
         self.body_inertia.iter().fold(T::zero(), |m, y| m + y.mass)
@@ -168,6 +197,8 @@ impl Model<f64> {
                 .collect(),
             gravity: self.gravity.cast(),
             dof_parent: self.dof_parent.clone(),
+            dof_ancestors: self.dof_ancestors.clone(),
+            dof_ancestor_start: self.dof_ancestor_start.clone(),
         }
     }
 }

@@ -104,6 +104,8 @@ impl Model<f64> {
             feet: vec![],
             gravity: Vector3::from(robot::GRAVITY_WORLD),
             dof_parent: vec![],
+            dof_ancestors: vec![],
+            dof_ancestor_start: vec![],
         };
         let mut frames: HashMap<String, LinkFrame> = HashMap::new();
         let tree = Tree {
@@ -149,6 +151,7 @@ impl Model<f64> {
                 }
             })
             .collect();
+        m.index_dof_ancestors();
         Ok(m)
     }
 }
