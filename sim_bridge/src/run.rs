@@ -14,7 +14,8 @@
 //!   last valid LowCmd, or, before the first, `startup-timeout-ms` since the bridge began waiting
 //!   for it) fires if the controller falls silent: the simulation then advances in real time with
 //!   damping until valid commands return. Only the first tick, which no controller can answer, is
-//!   always damped, so a run does not depend on how fast its controller starts.
+//!   always damped, and it is one tick however late the bridge wakes, so a run does not depend on
+//!   how fast its controller starts or how loaded the machine is.
 
 use std::time::{Duration, Instant};
 
@@ -96,6 +97,13 @@ pub fn run(bus: &Bus, config: &BridgeConfig, bridge: &mut Bridge) -> Result<RunS
                 lp.jitter.record(late as f64 * 1e-3);
                 drain(&mut ports, bridge, &mut lp)?;
                 (due, bridge.commands_stale(Instant::now(), command_timeout))
+            }
+            ClockMode::LockStep if lp.last_published_ns.is_none() => {
+                // The first tick answers no published state, so no controller can have answered
+                // it: exactly one damped tick. Through the pacer a late wake-up ran the overdue
+                // ticks back to back, and a loaded machine started the same run with 2-4 damped
+                // ticks (one Table II trial fell in one run and not in another).
+                (1, true)
             }
             ClockMode::LockStep => {
                 let answered_at = bridge.robot_time_ns();

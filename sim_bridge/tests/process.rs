@@ -207,6 +207,39 @@ fn lock_step_bridge_waits_for_a_slow_starting_controller_without_damping() {
     assert!(summary.contains("\"damping_ticks\":1,"), "{summary}");
 }
 
+/// The first tick of a lock-step run is one damped tick however late the bridge wakes for it.
+/// It used to go through the real-time pacer, which runs the ticks that fell due during a late
+/// wake-up back to back: on a loaded machine a run started with 2-3 damped ticks instead of 1,
+/// and a Table II trial (1.0 m/s at 0.801 s, hilqr_walk, 2026-12-25) fell in one run and not in
+/// the other. Here the bridge is stopped and continued (SIGSTOP/SIGCONT, 4 ms of every 4.5 ms)
+/// through its start, so that it wakes late for that tick.
+#[test]
+fn lock_step_bridge_starts_with_one_damped_tick_when_it_wakes_late() {
+    let prefix = format!("hqt_simbr_slow_{}", std::process::id());
+    let cfg = config_file(&prefix, "clock = \"lock-step\"\nstats-period-ms = 200.0\n");
+    let mut obs = Observer::new(&prefix);
+    let commander = spawn(env!("CARGO_BIN_EXE_sim_commander"), &prefix, &["--first-answer-delay-ms", "300"]);
+    std::thread::sleep(Duration::from_millis(300));
+    let bridge = spawn(env!("CARGO_BIN_EXE_sim_bridge"), &prefix, &["--config", cfg.to_str().unwrap()]);
+    let pid = bridge.pid().expect("bridge pid") as libc::pid_t;
+    let until = Instant::now() + Duration::from_millis(1500);
+    while Instant::now() < until {
+        // SAFETY: signals to our own child, which the guard still owns (its pid is not reused).
+        unsafe { libc::kill(pid, libc::SIGSTOP) };
+        std::thread::sleep(Duration::from_millis(4));
+        unsafe { libc::kill(pid, libc::SIGCONT) };
+        std::thread::sleep(Duration::from_micros(500));
+    }
+    unsafe { libc::kill(pid, libc::SIGCONT) };
+    assert!(obs.until(Duration::from_secs(20), |o| o.servo_count() > 200), "ticks answered by the commander");
+    drop(commander);
+    let summary = stop(bridge);
+    let _ = std::fs::remove_dir_all(cfg.parent().unwrap());
+    let damped: Vec<u64> = obs.seen.iter().filter(|s| s.damping).map(|s| s.robot_ns).collect();
+    assert!(damped.iter().all(|&t| t <= 1_000_000), "damped ticks at robot times (ns) {damped:?}");
+    assert!(summary.contains("\"damping_ticks\":1,"), "{summary}");
+}
+
 /// The start-up wait is bounded: with no controller at all, a lock-step bridge advances damped
 /// in real time once `startup-timeout-ms` has passed, as the liveness watchdog does later on.
 #[test]
