@@ -170,6 +170,7 @@ pub(crate) mod tests {
                 min_trunk_height_m: Some(0.25),
                 outcome: "scenario_end".into(),
                 ok: true,
+                damping_ticks: Some(1),
             },
             dir: "d".into(),
             wall_s: 100.0,

@@ -219,6 +219,10 @@ pub struct TrialResult {
     pub outcome: String,
     /// The launcher's `ok` (complete and no process failed).
     pub ok: bool,
+    /// Ticks the bridge damped (its `damping_ticks`; None: not reported). A lock-step run has
+    /// exactly one, the first; more mean its watchdog fired, which depends on wall time.
+    #[serde(default)]
+    pub damping_ticks: Option<u64>,
 }
 
 impl TrialResult {
@@ -249,7 +253,19 @@ impl TrialResult {
             min_trunk_height_m: s["summaries"]["sim_bridge"]["min_trunk_height_m"].as_f64(),
             outcome,
             ok: s["ok"].as_bool().unwrap_or(false),
+            damping_ticks: bridge["damping_ticks"].as_u64(),
         })
+    }
+
+    /// Why this result of a lock-step run is not the run's own (None: it is). A lock-step
+    /// verdict must not depend on the machine: damped ticks beyond the first mean the bridge's
+    /// wall-clock watchdog fired (the stack was silent longer than its liveness timeout), and
+    /// those ticks would differ on another machine or load. Such a trial is not stored, so a
+    /// resumed sweep runs it again.
+    pub fn load_dependence(&self) -> Option<String> {
+        self.damping_ticks
+            .filter(|&n| n > 1)
+            .map(|n| format!("{n} damped ticks in a lock-step run (1 expected): the bridge's watchdog fired, so this result depends on the load"))
     }
 }
 
@@ -343,6 +359,11 @@ pub fn run_trial(spec: &TrialSpec, paths: &Paths, dir: &Path) -> Result<TrialRow
         .find_map(|l| serde_json::from_str(l).ok().filter(|v: &serde_json::Value| v.is_object()))
         .ok_or_else(|| format!("launch exited with {status} and printed no JSON summary (see {}/launch.log)", dir.display()))?;
     let result = TrialResult::from_launch_summary(&summary).map_err(|e| format!("{e} (see {}/launch.log)", dir.display()))?;
+    if spec.options.clock == "lock-step" {
+        if let Some(why) = result.load_dependence() {
+            return Err(format!("{why}; not stored, rerun it (see {}/launch.log)", dir.display()));
+        }
+    }
     if let Err(e) = crate::trace::export_trace(&paths.bin_dir, dir, spec.push_at_s) {
         eprintln!("experiments: {}: no trace for the plots: {e}", dir.display());
     }
@@ -441,6 +462,12 @@ pub(crate) mod tests {
         assert_eq!((r.contact_changes_after_push, r.body_hit_ground, r.upright_at_end), (40, Some(false), Some(true)));
         s["outcome"] = "timeout".into();
         assert!(TrialResult::from_launch_summary(&s).unwrap_err().contains("timeout"));
+        s["outcome"] = "scenario_end".into();
+        // The first tick is always damped; a second means the watchdog fired.
+        s["summaries"]["sim_bridge"]["damping_ticks"] = 1.into();
+        assert_eq!(TrialResult::from_launch_summary(&s).unwrap().load_dependence(), None);
+        s["summaries"]["sim_bridge"]["damping_ticks"] = 3.into();
+        assert!(TrialResult::from_launch_summary(&s).unwrap().load_dependence().unwrap().contains("3 damped ticks"));
         s["outcome"] = "scenario_end".into();
         s["fell"] = serde_json::Value::Null;
         assert!(TrialResult::from_launch_summary(&s).is_err());
