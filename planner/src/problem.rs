@@ -63,6 +63,9 @@ pub struct ProblemSettings {
     /// searches (`hilqr::solver::LineSearchSettings::reuse_reference_rollout`; the same bits).
     /// Default true.
     pub reuse_reference_rollout: bool,
+    /// End a solve at its first line search that accepts nothing
+    /// (`hilqr::solver::SolverSettings::stop_on_rejection`). Default false.
+    pub stop_on_rejection: bool,
     /// Iteration cap. Default 30.
     pub max_iterations: usize,
     /// Converged when |δJ| ≤ this. Default 1e-3.
@@ -92,6 +95,7 @@ impl Default for ProblemSettings {
             early_stop: true,
             zero_step: true,
             reuse_reference_rollout: true,
+            stop_on_rejection: false,
             max_iterations: 30,
             convergence_tol: 1e-3,
             weights: A1Weights::default(),
@@ -120,6 +124,7 @@ impl ProblemSettings {
         s.line_search.early_stop = self.early_stop;
         s.line_search.include_zero_step = self.zero_step;
         s.line_search.reuse_reference_rollout = self.reuse_reference_rollout;
+        s.stop_on_rejection = self.stop_on_rejection;
         s.integrator.method = StepMethod::Exact;
         s
     }

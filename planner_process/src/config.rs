@@ -44,6 +44,9 @@ pub struct PlannerConfig {
     /// Roll the target candidate out once per solve (`planner::ProblemSettings::reuse_reference_rollout`;
     /// the same plans). Default true.
     pub reuse_reference_rollout: bool,
+    /// End a solve at its first line search that accepts nothing
+    /// (`planner::ProblemSettings::stop_on_rejection`). Default false.
+    pub stop_on_rejection: bool,
     /// Iterations per solve in lock-step (where there is no budget). Default 4: about what
     /// the 0.25 s budget allows in real time on this machine (44-74 ms per iteration).
     pub lock_step_iterations: usize,
@@ -127,6 +130,7 @@ impl Default for PlannerConfig {
             early_stop: p.early_stop,
             zero_step: p.zero_step,
             reuse_reference_rollout: p.reuse_reference_rollout,
+            stop_on_rejection: p.stop_on_rejection,
             lock_step_iterations: 4,
             real_time_iterations: p.max_iterations,
             budget_ms: 250.0,
@@ -185,6 +189,7 @@ impl PlannerConfig {
             early_stop: self.early_stop,
             zero_step: self.zero_step,
             reuse_reference_rollout: self.reuse_reference_rollout,
+            stop_on_rejection: self.stop_on_rejection,
             weights: self.weights,
             foot_slip: self.foot_slip,
             ..planner::ProblemSettings::default()

@@ -545,7 +545,7 @@ where
                     mu_step = mu_step.max(1.0) * reg.factor;
                     mu = (mu * mu_step).max(reg.mu_min);
                     self.push_record(iteration, 0.0, None, dj, mu, start);
-                    if mu > reg.mu_max {
+                    if mu > reg.mu_max || st.stop_on_rejection {
                         return self.report(SolveStatus::LineSearchFailed, iteration, dj, mu, start);
                     }
                 }

@@ -188,6 +188,14 @@ pub struct SolverSettings {
     /// Most hybrid segments a reference may have for extensions (buffers are sized once).
     /// Default 64.
     pub max_segments: usize,
+    /// End the solve at the first line search that accepts nothing
+    /// ([`crate::SolveStatus::LineSearchFailed`], the iterate and the gains of that iteration's
+    /// backward pass), instead of raising μ and trying again up to `mu_max`. For an MPC whose
+    /// next solve starts from this one: on the A1's trot a line search after a rejected one
+    /// accepted nothing in 157 of 157 cases (planner_process `gait_solve_time`), so the retries
+    /// cost whole line searches for nothing. Default false.
+    #[serde(default)]
+    pub stop_on_rejection: bool,
 }
 
 impl Default for SolverSettings {
@@ -204,6 +212,7 @@ impl Default for SolverSettings {
             line_search: LineSearchSettings::default(),
             regularization: RegularizationSettings::default(),
             max_segments: 64,
+            stop_on_rejection: false,
         }
     }
 }
