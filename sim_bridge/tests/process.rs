@@ -191,20 +191,8 @@ fn lock_step_bridge_waits_for_answers_then_its_watchdog_damps() {
 /// damped ticks, and one 1.5 m/s push trial that fell in one run and not in the other.)
 #[test]
 fn lock_step_bridge_waits_for_a_slow_starting_controller_without_damping() {
-    let prefix = format!("hqt_simbr_late_{}", std::process::id());
     // The liveness timeout (100 ms) is shorter than the commander's start (300 ms).
-    let cfg = config_file(&prefix, "clock = \"lock-step\"\nliveness-timeout-ms = 100.0\nstats-period-ms = 200.0\n");
-    let mut obs = Observer::new(&prefix);
-    let commander = spawn(env!("CARGO_BIN_EXE_sim_commander"), &prefix, &["--first-answer-delay-ms", "300"]);
-    std::thread::sleep(Duration::from_millis(300));
-    let bridge = spawn(env!("CARGO_BIN_EXE_sim_bridge"), &prefix, &["--config", cfg.to_str().unwrap()]);
-    assert!(obs.until(Duration::from_secs(20), |o| o.servo_count() > 200), "ticks answered by the commander");
-    drop(commander);
-    let summary = stop(bridge);
-    let _ = std::fs::remove_dir_all(cfg.parent().unwrap());
-    let damped: Vec<u64> = obs.seen.iter().filter(|s| s.damping).map(|s| s.robot_ns).collect();
-    assert!(damped.iter().all(|&t| t <= 1_000_000), "damped ticks at robot times (ns) {damped:?}");
-    assert!(summary.contains("\"damping_ticks\":1,"), "{summary}");
+    run_with_a_slow_starting_commander("late", "liveness-timeout-ms = 100.0\n", |_| {});
 }
 
 /// The first tick of a lock-step run is one damped tick however late the bridge wakes for it.
@@ -215,22 +203,31 @@ fn lock_step_bridge_waits_for_a_slow_starting_controller_without_damping() {
 /// through its start, so that it wakes late for that tick.
 #[test]
 fn lock_step_bridge_starts_with_one_damped_tick_when_it_wakes_late() {
-    let prefix = format!("hqt_simbr_slow_{}", std::process::id());
-    let cfg = config_file(&prefix, "clock = \"lock-step\"\nstats-period-ms = 200.0\n");
+    run_with_a_slow_starting_commander("slow", "", |bridge| {
+        let pid = bridge.pid().expect("bridge pid") as libc::pid_t;
+        let until = Instant::now() + Duration::from_millis(1500);
+        while Instant::now() < until {
+            // SAFETY: signals to our own child, which the guard still owns (its pid is not reused).
+            unsafe { libc::kill(pid, libc::SIGSTOP) };
+            std::thread::sleep(Duration::from_millis(4));
+            unsafe { libc::kill(pid, libc::SIGCONT) };
+            std::thread::sleep(Duration::from_micros(500));
+        }
+        unsafe { libc::kill(pid, libc::SIGCONT) };
+    });
+}
+
+/// A lock-step bridge (config lines `extra_config`) started 300 ms after a commander that
+/// answers its first state 300 ms late; `meanwhile` acts on the bridge right after its start.
+/// The run must have exactly one damped tick, the first.
+fn run_with_a_slow_starting_commander(name: &str, extra_config: &str, meanwhile: impl FnOnce(&ChildGuard)) {
+    let prefix = format!("hqt_simbr_{name}_{}", std::process::id());
+    let cfg = config_file(&prefix, &format!("clock = \"lock-step\"\n{extra_config}stats-period-ms = 200.0\n"));
     let mut obs = Observer::new(&prefix);
     let commander = spawn(env!("CARGO_BIN_EXE_sim_commander"), &prefix, &["--first-answer-delay-ms", "300"]);
     std::thread::sleep(Duration::from_millis(300));
     let bridge = spawn(env!("CARGO_BIN_EXE_sim_bridge"), &prefix, &["--config", cfg.to_str().unwrap()]);
-    let pid = bridge.pid().expect("bridge pid") as libc::pid_t;
-    let until = Instant::now() + Duration::from_millis(1500);
-    while Instant::now() < until {
-        // SAFETY: signals to our own child, which the guard still owns (its pid is not reused).
-        unsafe { libc::kill(pid, libc::SIGSTOP) };
-        std::thread::sleep(Duration::from_millis(4));
-        unsafe { libc::kill(pid, libc::SIGCONT) };
-        std::thread::sleep(Duration::from_micros(500));
-    }
-    unsafe { libc::kill(pid, libc::SIGCONT) };
+    meanwhile(&bridge);
     assert!(obs.until(Duration::from_secs(20), |o| o.servo_count() > 200), "ticks answered by the commander");
     drop(commander);
     let summary = stop(bridge);
